@@ -1,0 +1,57 @@
+# sbrl — reproduce Lee (2017), Sparse Bayesian Reinforcement Learning.
+#   make setup                  the virtual environment (.venv) with every extra
+#   make test                   the test suite (smoke profile; what CI runs)
+#   make reproduce-fig-3.1      one figure: its sweep (arms x seeds, parallel), then its report
+#   make reproduce-fig-3.1 PROFILE=smoke   the same at tiny scale (report in outputs/smoke-reports)
+#   make reproduce-all | report | mlflow-ui | bench | clean
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+PROFILE ?= paper
+JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
+PORT   ?= 5000
+# Figures in dissertation order; each has conf/experiment/<id with _>.yaml.
+FIGURES ?= fig-3.1 fig-6.2
+
+SWEEP = $(PY) -m sbrl -m hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS) profile=$(PROFILE)
+REPORT_OUT = $(if $(filter smoke,$(PROFILE)),--out outputs/smoke-reports,)
+experiment_of = $(subst .,_,$(subst -,_,$(1)))
+
+.PHONY: setup test reproduce-all report mlflow-ui bench clean clean-runs
+
+setup: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --upgrade pip
+	$(PY) -m pip install -e ".[dev,bench,box2d,cluster]"
+	touch $@
+
+test: setup
+	$(PY) -m pytest -q
+
+# make reproduce-fig-4.3 → the fig_4_3 sweep, then the fig-4.3 report.
+reproduce-%: setup
+	$(SWEEP) experiment=$(call experiment_of,$*)
+	$(PY) -m sbrl.report $* --profile $(PROFILE) $(REPORT_OUT)
+
+reproduce-all: $(addprefix reproduce-,$(FIGURES))
+
+report: setup
+	$(PY) -m sbrl.report --all $(REPORT_OUT)
+
+# The MLflow UI on the local store, bound to this machine only.
+mlflow-ui: setup
+	$(VENV)/bin/mlflow ui --backend-store-uri "$${MLFLOW_TRACKING_URI:-sqlite:///$(CURDIR)/mlflow.db}" \
+		--host 127.0.0.1 --port $(PORT)
+
+bench: setup
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+# Generated files only; the runs (mlflow.db, mlartifacts/) stay: `make clean-runs` deletes them.
+clean:
+	rm -rf outputs .pytest_cache build *.egg-info
+	find . -name __pycache__ -type d -prune -not -path './$(VENV)/*' -exec rm -rf {} +
+
+clean-runs:
+	rm -rf mlflow.db mlartifacts

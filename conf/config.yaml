@@ -1,0 +1,34 @@
+# The root config of every job. An experiment (conf/experiment/<figure>.yaml) fills it in:
+#   python -m sbrl experiment=fig_3_1                    one job (the default arm, seed 0)
+#   python -m sbrl -m experiment=fig_3_1                 the figure's sweep (arms x seeds)
+#   python -m sbrl experiment=fig_3_1 profile=smoke      tiny counts, same code path
+# Groups: fa/ (function approximators), data/, env/, agent/, exploration/, arm/ (the compared
+# methods of each figure), experiment/ (one per figure or table), hydra/launcher/.
+defaults:
+  - base_config
+  - _self_
+  - data: null
+  - env: null
+  - fa: null
+  - arm: null
+  - experiment: null
+  - override hydra/job_logging: sbrl
+
+seed: 0
+profile: paper   # paper = the dissertation's scale; smoke = tiny counts for tests and CI
+force: false     # true: re-run jobs whose run with the same config already FINISHED
+
+hydra:
+  run:
+    dir: ${sbrl_root:}/outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${hydra.job.override_dirname}
+  sweep:
+    dir: ${sbrl_root:}/outputs/sweeps/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [experiment, profile, force]
+  callbacks:
+    mlflow:
+      _target_: sbrl.tracking.SweepCallback

@@ -1,0 +1,143 @@
+"""oRVM, boRVM and moRVM fitting the sine curve online (Figure 3.1, section 3.1).
+
+Samples of sinc(x) = sin(x)/x arrive left to right, one ``partial_fit`` at a time. After
+each sample the job logs the error of the current estimate against the true curve and the
+number of relevance vectors; every ``snapshot_every`` samples it keeps the run-time
+estimate (the light red curves of the figure). The moRVM arm fits a 2-D output: sinc and a
+damped cosine (our choice; the dissertation does not name its second output).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from hydra.utils import instantiate
+from omegaconf import DictConfig
+from tqdm import tqdm
+
+from experiments._curves import curve_data, rms
+
+log = logging.getLogger(__name__)
+
+CLAIMS = ("C-3.1-rv-order", "C-3.1-buffer-accuracy")
+ARMS = ("orvm", "borvm", "morvm")  # the figure's panels (a), (b), (c)
+PAPER_RVS = {"orvm": 8, "borvm": 24, "morvm": 41}
+
+
+def relevance_vector_sets(fa) -> list:
+    """The RV inputs of an online FA, one array per output (a single-output FA has one)."""
+    rvs = fa.relevance_vectors_
+    return list(rvs) if isinstance(rvs, (list, tuple)) else [rvs]
+
+
+def run(cfg: DictConfig, run) -> None:
+    X, T, X_grid, T_grid = curve_data(cfg)
+    fa = instantiate(cfg.fa)
+    multi_output = T.shape[1] > 1
+    every = int(cfg.scale.snapshot_every)
+    estimates, estimate_steps = [], []
+    for i in tqdm(range(len(X)), desc=f"{cfg.figure} {cfg.arm} seed={cfg.seed}", leave=False, disable=None):
+        fa.partial_fit(X[i:i + 1], T[i:i + 1] if multi_output else T[i:i + 1, 0])
+        prediction = np.asarray(fa.predict(X_grid)).reshape(T_grid.shape)
+        n_rv = sum(len(r) for r in relevance_vector_sets(fa))
+        run.log_metrics(i + 1, {"rms": rms(prediction, T_grid), "n_rv": n_rv})
+        if (i + 1) % every == 0 or i + 1 == len(X):
+            estimates.append(prediction)
+            estimate_steps.append(i + 1)
+    final_rms = rms(prediction, T_grid)
+    run.log_metrics(len(X), {"final_rms": final_rms, "final_n_rv": n_rv})
+    log.info("%s seed=%d: %d RVs, RMS %.4f against the true curve", cfg.arm, cfg.seed, n_rv, final_rms)
+    rv_sets = relevance_vector_sets(fa)
+    run.log_npz("fit", X=X, T=T, X_grid=X_grid, T_grid=T_grid, final=prediction,
+                estimates=np.stack(estimates), estimate_steps=np.array(estimate_steps),
+                **{f"rv_{k}": np.asarray(r).reshape(-1, X.shape[1]) for k, r in enumerate(rv_sets)})
+
+
+# --------------------------------------------------------------------------------------
+# Report
+# --------------------------------------------------------------------------------------
+def report(runs):
+    import matplotlib.pyplot as plt
+
+    from sbrl.report import Claim, Rendered, curves_by_arm, plot_band
+
+    history = runs.metric_history(["rms", "n_rv"])
+    arms = [a for a in ARMS if a in runs.arms]
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+    for ax, arm, letter in zip(axes[0], ARMS, "abc"):
+        ax.set_title(f"({letter}) {arm}")
+        if arm not in arms:
+            ax.text(0.5, 0.5, "no runs", ha="center", transform=ax.transAxes)
+            continue
+        first = runs.of_arm(arm).iloc[0]
+        _draw_fit(ax, runs.npz(first.run_id, "fit"), f"seed {first.seed}")
+    curves = {"rms": curves_by_arm(history, "rms"), "n_rv": curves_by_arm(history, "n_rv")}
+    for ax, key, ylabel in ((axes[1][0], "rms", "RMS error vs true curve"), (axes[1][1], "n_rv", "number of RVs")):
+        for arm in arms:
+            steps, values = curves[key][arm]
+            plot_band(ax, steps, values, label=arm)
+        ax.set_xlabel("samples seen")
+        ax.set_ylabel(ylabel)
+        ax.legend()
+    ax = axes[1][2]
+    final = runs.frame
+    for i, arm in enumerate(arms):
+        counts = final[final.arm == arm]["metrics.final_n_rv"]
+        ax.scatter(np.full(len(counts), i) + np.linspace(-0.1, 0.1, len(counts)), counts, s=14)
+        ax.scatter([i], [PAPER_RVS[arm]], marker="*", s=160, color="k", label="dissertation" if i == 0 else None)
+    ax.set_xticks(range(len(arms)), arms)
+    ax.set_ylabel("final number of RVs (one dot per run)")
+    ax.legend()
+    fig.suptitle(f"fig-3.1: online RVMs on the sine curve ({runs.profile}, {len(runs)} runs); "
+                 "bands: 95% bootstrap CI of the mean")
+    fig.tight_layout()
+
+    data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
+    return Rendered(figure=fig, data=data, claims=_claims(runs, arms))
+
+
+def _draw_fit(ax, fit, label: str) -> None:
+    X, T, Xg, Tg = fit["X"][:, 0], fit["T"], fit["X_grid"][:, 0], fit["T_grid"]
+    shades = (("tab:red", "mistyrose"), ("tab:purple", "thistle"))
+    for k in range(T.shape[1]):
+        line, light = shades[k % 2]
+        ax.scatter(X, T[:, k], s=8, color="tab:blue", alpha=0.6, label="data" if k == 0 else None)
+        for estimate in fit["estimates"][:-1]:
+            ax.plot(Xg, estimate[:, k], color=light, linewidth=0.8)
+        ax.plot(Xg, Tg[:, k], "k--", linewidth=0.8, label="true curve" if k == 0 else None)
+        ax.plot(Xg, fit["final"][:, k], color=line, label=f"final fit (output {k})" if T.shape[1] > 1 else "final fit")
+        rv = fit[f"rv_{k}"][:, 0]
+        nearest = np.abs(X[None, :] - rv[:, None]).argmin(axis=1)  # RVs are training inputs
+        ax.scatter(rv, T[nearest, k], s=40, color=line, edgecolor="k", zorder=5,
+                   label=f"RVs ({sum(len(fit[f'rv_{j}']) for j in range(T.shape[1]))})" if k == 0 else None)
+    ax.set_xlabel(f"x ({label})")
+    ax.set_ylabel("t")
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def _claims(runs, arms):
+    from sbrl.report import Claim
+
+    final = runs.frame
+    mean_rv = {a: final[final.arm == a]["metrics.final_n_rv"].mean() for a in arms}
+    claims = []
+    if all(a in arms for a in ARMS):
+        holds = bool(mean_rv["orvm"] < mean_rv["borvm"] < mean_rv["morvm"])
+        measured = ", ".join(f"{a} {mean_rv[a]:.1f}" for a in ARMS) + " (mean final #RV)"
+    else:
+        holds, measured = None, "needs all three arms"
+    claims.append(Claim("C-3.1-rv-order", "#RV oRVM < boRVM < moRVM (8, 24, 41)", measured, holds))
+
+    if "orvm" in arms and "borvm" in arms:
+        o = final[final.arm == "orvm"].set_index("seed")["metrics.final_rms"]
+        b = final[final.arm == "borvm"].set_index("seed")["metrics.final_rms"]
+        common = o.index.intersection(b.index)
+        wins = int((b[common] < o[common]).sum())
+        holds = bool(b.mean() < o.mean())
+        measured = (f"RMS boRVM {b.mean():.4f} vs oRVM {o.mean():.4f} (mean); "
+                    f"boRVM lower in {wins}/{len(common)} seeds")
+    else:
+        holds, measured = None, "needs the oRVM and boRVM arms"
+    claims.append(Claim("C-3.1-buffer-accuracy", "boRVM (l = 25) fits better than oRVM", measured, holds))
+    return claims

@@ -1,0 +1,353 @@
+"""MLflow glue: one MLflow experiment per figure, one run per job (arm × seed).
+
+Storage: the embedded SQLite store ``sqlite:///<repo>/mlflow.db`` with artifacts in
+``<repo>/mlartifacts/`` unless ``MLFLOW_TRACKING_URI`` points elsewhere (a server, another
+database). Everything here goes through :class:`mlflow.tracking.MlflowClient` with explicit
+run ids — no global "active run" — so the same code runs in the main process, in joblib
+workers and in SLURM jobs.
+
+Reliability rules (they are tested):
+- Parallel jobs share one SQLite file. The experiment is created before any job starts
+  (:class:`SweepCallback`), and every write retries while the database is locked.
+- A job whose run with the same resolved config already FINISHED is skipped (``force=true``
+  re-runs it). The config hash leaves out only what cannot change a result (``force``).
+- A job that raises ends its run FAILED; one interrupted (Ctrl-C, SIGTERM) ends it KILLED;
+  a job killed outright (SIGKILL, power loss) is marked KILLED by the next job on the same
+  host, which finds its process gone. No job ever touches another live job's run.
+- Metrics are buffered and written in batches; what was buffered is flushed before the run
+  is closed, whatever the outcome.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, TypeVar
+from urllib.parse import urlparse
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from sbrl import REPO_ROOT
+
+log = logging.getLogger(__name__)
+T = TypeVar("T")
+
+#: Tag names (MLflow's own ``mlflow.*`` tags are set beside them).
+TAG_FIGURE = "sbrl.figure"
+TAG_ARM = "sbrl.arm"
+TAG_SEED = "sbrl.seed"
+TAG_PROFILE = "sbrl.profile"
+TAG_KIND = "sbrl.kind"  # "job" for training runs, "report" for rendered reports
+TAG_CONFIG_HASH = "sbrl.config_hash"
+TAG_GIT = "sbrl.git_commit"
+TAG_HOST = "sbrl.host"
+TAG_PID = "sbrl.pid"
+NOTE = "mlflow.note.content"  # the description the MLflow UI shows
+
+
+# --------------------------------------------------------------------------------------
+# Where runs go
+# --------------------------------------------------------------------------------------
+def tracking_uri() -> str:
+    """``MLFLOW_TRACKING_URI`` if set, else the embedded SQLite store in the repo root."""
+    return os.environ.get("MLFLOW_TRACKING_URI") or f"sqlite:///{REPO_ROOT / 'mlflow.db'}"
+
+
+def artifact_location(uri: str, figure: str) -> Optional[str]:
+    """For a local SQLite store, artifacts live beside the database in ``mlartifacts/``;
+    for anything else (a tracking server) the server decides."""
+    parsed = urlparse(uri)
+    if parsed.scheme != "sqlite":
+        return None
+    db_path = Path(uri[len("sqlite:///"):])
+    return (db_path.resolve().parent / "mlartifacts" / figure).as_uri()
+
+
+def client():
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(tracking_uri=tracking_uri())
+
+
+def with_retry(fn: Callable[..., T], *args: Any, attempts: int = 30, **kwargs: Any) -> T:
+    """Call ``fn``, retrying with back-off while SQLite reports a locked database."""
+    delay = 0.05
+    for attempt in range(attempts):
+        try:
+            return fn(*args, **kwargs)
+        except Exception as err:  # MlflowException wraps sqlalchemy's OperationalError
+            text = str(err).lower()
+            if attempt + 1 == attempts or not ("locked" in text or "busy" in text):
+                raise
+            time.sleep(delay)
+            delay = min(delay * 2, 2.0)
+    raise AssertionError("unreachable")
+
+
+def ensure_experiment(mlflow_client, figure: str, caption: str = "") -> str:
+    """The id of the figure's MLflow experiment, created (with its caption) if new."""
+    exp = with_retry(mlflow_client.get_experiment_by_name, figure)
+    if exp is None:
+        try:
+            exp_id = with_retry(
+                mlflow_client.create_experiment,
+                figure,
+                artifact_location=artifact_location(tracking_uri(), figure),
+                tags={NOTE: caption} if caption else None,
+            )
+            return exp_id
+        except Exception:  # another process created it first
+            exp = with_retry(mlflow_client.get_experiment_by_name, figure)
+            if exp is None:
+                raise
+    if caption and exp.tags.get(NOTE) != caption:
+        with_retry(mlflow_client.set_experiment_tag, exp.experiment_id, NOTE, caption)
+    return exp.experiment_id
+
+
+# --------------------------------------------------------------------------------------
+# What identifies a job
+# --------------------------------------------------------------------------------------
+def job_config(cfg: DictConfig) -> Dict[str, Any]:
+    """The resolved config of a job as plain data, without Hydra's own node."""
+    data = OmegaConf.to_container(cfg, resolve=True)
+    data.pop("hydra", None)
+    return data
+
+
+def config_hash(cfg: DictConfig) -> str:
+    """A stable hash of everything that determines a job's result (all but ``force``)."""
+    data = job_config(cfg)
+    data.pop("force", None)
+    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def flatten(data: Mapping[str, Any], prefix: str = "") -> Dict[str, str]:
+    """``{"fa": {"gamma": 0.1}}`` → ``{"fa.gamma": "0.1"}`` (MLflow params are strings)."""
+    out: Dict[str, str] = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, prefix=f"{name}."))
+        else:
+            out[name] = json.dumps(value) if isinstance(value, (list, tuple)) else str(value)
+    return out
+
+
+def git_commit() -> str:
+    """The repository's HEAD commit, ``-dirty`` if the work tree has uncommitted changes."""
+    try:
+        sha = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=REPO_ROOT, capture_output=True, text=True, timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return (sha or "unknown") + ("-dirty" if dirty else "")
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def reap_orphans(mlflow_client, experiment_id: str) -> int:
+    """Mark KILLED the RUNNING runs of this host whose process no longer exists.
+
+    Only a SIGKILL (or a crash of the interpreter itself) leaves a run RUNNING; the next job
+    to start cleans it up. Runs of other hosts are left alone: their processes cannot be
+    checked from here.
+    """
+    host = socket.gethostname()
+    runs = with_retry(
+        mlflow_client.search_runs,
+        [experiment_id],
+        filter_string=f"attributes.status = 'RUNNING' and tags.`{TAG_HOST}` = '{host}'",
+        max_results=1000,
+    )
+    reaped = 0
+    for run in runs:
+        pid = int(run.data.tags.get(TAG_PID, "0") or 0)
+        if pid and pid != os.getpid() and not _pid_alive(pid):
+            with_retry(mlflow_client.set_terminated, run.info.run_id, status="KILLED")
+            reaped += 1
+    return reaped
+
+
+class Interrupted(KeyboardInterrupt):
+    """Raised in a job on SIGTERM, so that its run ends KILLED like on Ctrl-C."""
+
+
+def _raise_interrupted(signum, frame):  # pragma: no cover - exercised through a subprocess
+    raise Interrupted(f"signal {signum}")
+
+
+# --------------------------------------------------------------------------------------
+# One job's run
+# --------------------------------------------------------------------------------------
+class JobRun:
+    """The MLflow run of one job, as a context manager.
+
+    >>> with JobRun(cfg, overrides) as run:       # doctest: +SKIP
+    ...     if not run.skipped:
+    ...         run.log_metrics(step, {"rms": 0.03})
+    ...         run.log_npz("snapshot", relevance_vectors=rv)
+
+    ``skipped`` is True when a FINISHED run with the same config hash exists (then nothing
+    is logged). The run ends FINISHED on a clean exit, KILLED on an interrupt and FAILED on
+    any other exception; the exception propagates.
+    """
+
+    flush_every = 500
+
+    def __init__(self, cfg: DictConfig, overrides: Iterable[str] = ()):
+        self.cfg = cfg
+        self.overrides = list(overrides)
+        self.figure = str(cfg.figure)
+        self.arm = str(cfg.arm)
+        self.seed = int(cfg.seed)
+        self.hash = config_hash(cfg)
+        self.client = client()
+        self.run_id: Optional[str] = None
+        self.skipped = False
+        self._buffer: List[Any] = []
+        self._previous_sigterm = None
+
+    # ----- lifecycle -------------------------------------------------------------------
+    def __enter__(self) -> "JobRun":
+        exp_id = ensure_experiment(self.client, self.figure, str(self.cfg.get("caption", "")))
+        reap_orphans(self.client, exp_id)
+        if not self.cfg.get("force", False) and self._finished_before(exp_id):
+            self.skipped = True
+            log.info("skip %s %s seed=%d: a FINISHED run with this config exists (force=true re-runs)",
+                     self.figure, self.arm, self.seed)
+            return self
+        tags = {
+            TAG_FIGURE: self.figure,
+            TAG_ARM: self.arm,
+            TAG_SEED: str(self.seed),
+            TAG_PROFILE: str(self.cfg.profile),
+            TAG_KIND: "job",
+            TAG_CONFIG_HASH: self.hash,
+            TAG_GIT: git_commit(),
+            TAG_HOST: socket.gethostname(),
+            TAG_PID: str(os.getpid()),
+            NOTE: f"{self.cfg.get('caption', '')}\n\narm: {self.arm}, seed: {self.seed}, "
+                  f"profile: {self.cfg.profile}",
+        }
+        run = with_retry(self.client.create_run, exp_id, tags=tags, run_name=f"{self.arm}-seed{self.seed}")
+        self.run_id = run.info.run_id
+        self._log_config()
+        try:
+            self._previous_sigterm = signal.signal(signal.SIGTERM, _raise_interrupted)
+        except ValueError:  # not the main thread: leave signals alone
+            self._previous_sigterm = None
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if self._previous_sigterm is not None:
+            signal.signal(signal.SIGTERM, self._previous_sigterm)
+        if self.run_id is None:
+            return False
+        if exc_type is None:
+            status = "FINISHED"
+        elif issubclass(exc_type, KeyboardInterrupt):
+            status = "KILLED"
+        else:
+            status = "FAILED"
+        try:
+            self.flush()
+        finally:
+            with_retry(self.client.set_terminated, self.run_id, status=status)
+        return False
+
+    def _finished_before(self, exp_id: str) -> bool:
+        runs = with_retry(
+            self.client.search_runs,
+            [exp_id],
+            filter_string=f"tags.`{TAG_CONFIG_HASH}` = '{self.hash}' and attributes.status = 'FINISHED'",
+            max_results=1,
+        )
+        return len(runs) > 0
+
+    def _log_config(self) -> None:
+        from mlflow.entities import Param
+
+        data = job_config(self.cfg)
+        for key in ("scales",):  # every profile's counts: noise in the params table
+            data.pop(key, None)
+        params = [Param(k, v[:6000]) for k, v in flatten(data).items()]
+        for start in range(0, len(params), 100):
+            with_retry(self.client.log_batch, self.run_id, params=params[start:start + 100])
+        self.log_text("config.yaml", OmegaConf.to_yaml(OmegaConf.create(job_config(self.cfg))))
+        self.log_text("overrides.yaml", OmegaConf.to_yaml(OmegaConf.create(self.overrides)))
+
+    # ----- logging ---------------------------------------------------------------------
+    def log_metrics(self, step: int, metrics: Mapping[str, float]) -> None:
+        """Buffer one value per metric at ``step``; written in batches."""
+        from mlflow.entities import Metric
+
+        now = int(time.time() * 1000)
+        for key, value in metrics.items():
+            self._buffer.append(Metric(key, float(value), now, int(step)))
+        if len(self._buffer) >= self.flush_every:
+            self.flush()
+
+    def flush(self) -> None:
+        while self._buffer:
+            batch, self._buffer = self._buffer[:1000], self._buffer[1000:]
+            with_retry(self.client.log_batch, self.run_id, metrics=batch)
+
+    def set_tag(self, key: str, value: str) -> None:
+        with_retry(self.client.set_tag, self.run_id, key, value)
+
+    def log_text(self, name: str, text: str) -> None:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / name
+            path.write_text(text)
+            with_retry(self.client.log_artifact, self.run_id, str(path))
+
+    def log_npz(self, name: str, **arrays: np.ndarray) -> None:
+        """Save arrays as ``<name>.npz`` (plain arrays, never pickles) among the artifacts."""
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / f"{name}.npz"
+            np.savez(path, **{k: np.asarray(v) for k, v in arrays.items()})
+            with_retry(self.client.log_artifact, self.run_id, str(path))
+
+
+# --------------------------------------------------------------------------------------
+# Hydra callback: prepare the store before the jobs of a sweep start
+# --------------------------------------------------------------------------------------
+try:
+    from hydra.experimental.callback import Callback
+except ImportError:  # pragma: no cover
+    Callback = object  # type: ignore[assignment,misc]
+
+
+class SweepCallback(Callback):
+    """Creates the figure's experiment (and the SQLite schema) once, before parallel jobs
+    start, so that workers never race to create them."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        figure = config.get("figure")
+        if figure:
+            mlflow_client = client()
+            exp_id = ensure_experiment(mlflow_client, str(figure), str(config.get("caption", "")))
+            reap_orphans(mlflow_client, exp_id)
