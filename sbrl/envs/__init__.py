@@ -1,0 +1,74 @@
+"""The dissertation's environments as gymnasium environments, registered on import.
+
+========================  ======================================  =====================  =========
+id                        class                                   spaces (obs / action)  max steps
+========================  ======================================  =====================  =========
+``sbrl/TwoState-v0``      :class:`~sbrl.envs.two_state.TwoStateEnv`        Discrete(2) / Discrete(2)     500
+``sbrl/Chain-v0``         :class:`~sbrl.envs.chain.ChainEnv`               Discrete(n) / Discrete(3)     500
+``sbrl/Marble-v0``        :class:`~sbrl.envs.marble.MarbleEnv`             Box(2) / Discrete(3)          500
+``sbrl/MountainCar-v0``   :class:`~sbrl.envs.mountain_car.MountainCarEnv`  Box(2) / Discrete(3)         1000
+``sbrl/PoleBalancing-v0`` :class:`~sbrl.envs.pole_balancing.PoleBalancingEnv`  Box(4) / Discrete(3)    1000
+``sbrl/OctopusArm-v0``    :class:`~sbrl.envs.octopus_arm.OctopusArmEnv`    Box(88 or 90) / Box(30)     1000
+========================  ======================================  =====================  =========
+
+Conventions shared by every env (each class docstring is that env's full specification):
+
+* Discrete actions are indices; the class attribute ``actions`` (``forces`` for the pole)
+  maps an index to the dissertation's action value.
+* ``env.unwrapped.state_bounds = (low, high)``: finite float64 bounds of the observation for
+  input normalisation (the RVM's normalised RBF kernel).  They equal ``observation_space``'s
+  bounds where those are finite and are documented "normalisation bounds" elsewhere.
+* Observations are float64 (Box) or ``int`` (Discrete); Box actions are float64.
+* Non-episodic tasks never terminate and end by truncation (``max_episode_steps``); goal
+  arrivals terminate.  ``reset(options={"start_state": ...})`` sets the start state of the
+  envs that have one to choose (the octopus arm takes ``options={"goal": (x, y)}``).
+* ``render_mode="rgb_array"`` (mountain car, pole balancing, octopus arm) returns an
+  (H, W, 3) uint8 frame drawn with numpy; nothing needs a screen.
+
+The Box2D tasks of chapter 6 are gymnasium's own ``LunarLander-v3`` and ``CarRacing-v3``
+(install the ``box2d`` extra); they need no registration here.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from sbrl.envs.chain import ChainEnv
+from sbrl.envs.marble import MarbleEnv
+from sbrl.envs.mountain_car import MountainCarEnv
+from sbrl.envs.octopus_arm import OctopusArmEnv
+from sbrl.envs.pole_balancing import PoleBalancingEnv
+from sbrl.envs.two_state import TwoStateEnv
+
+__all__ = [
+    "ENV_IDS",
+    "ChainEnv",
+    "MarbleEnv",
+    "MountainCarEnv",
+    "OctopusArmEnv",
+    "PoleBalancingEnv",
+    "TwoStateEnv",
+    "register_envs",
+]
+
+#: id -> (entry point, max_episode_steps)
+_REGISTRY = {
+    "sbrl/TwoState-v0": ("sbrl.envs.two_state:TwoStateEnv", 500),
+    "sbrl/Chain-v0": ("sbrl.envs.chain:ChainEnv", 500),
+    "sbrl/Marble-v0": ("sbrl.envs.marble:MarbleEnv", 500),
+    "sbrl/MountainCar-v0": ("sbrl.envs.mountain_car:MountainCarEnv", 1000),
+    "sbrl/PoleBalancing-v0": ("sbrl.envs.pole_balancing:PoleBalancingEnv", 1000),
+    "sbrl/OctopusArm-v0": ("sbrl.envs.octopus_arm:OctopusArmEnv", 1000),
+}
+
+ENV_IDS = tuple(_REGISTRY)
+
+
+def register_envs() -> None:
+    """Register every sbrl id with gymnasium (idempotent; run on import)."""
+    for env_id, (entry_point, max_steps) in _REGISTRY.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
+
+
+register_envs()
