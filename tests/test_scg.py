@@ -1,0 +1,86 @@
+"""Tests of the scaled conjugate gradient optimiser (Møller 1993)."""
+
+import numpy as np
+import pytest
+
+from sbrl.optim.scg import SCGResult, scg
+
+
+def _quadratic(n, seed=0):
+    rng = np.random.default_rng(seed)
+    M = rng.normal(size=(n, n))
+    A = M @ M.T + n * np.eye(n)  # positive definite, moderate condition number
+    x_star = rng.normal(size=n)
+    b = A @ x_star
+    return (lambda x: 0.5 * x @ A @ x - b @ x), (lambda x: A @ x - b), x_star
+
+
+def _rosenbrock():
+    f = lambda x: (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2
+    g = lambda x: np.array([-2 * (1 - x[0]) - 400 * x[0] * (x[1] - x[0] ** 2),
+                            200 * (x[1] - x[0] ** 2)])
+    return f, g
+
+
+@pytest.mark.parametrize("n", [2, 5, 20])
+def test_quadratic_minimum_in_about_n_iterations(n):
+    f, g, x_star = _quadratic(n, seed=n)
+    # Conjugate directions reach a quadratic's minimum in ~n exact steps; SCG's
+    # finite-difference curvature and β regularisation cost a few more.
+    res = scg(f, g, np.zeros(n), max_iter=2 * n + 5)
+    assert isinstance(res, SCGResult)
+    np.testing.assert_allclose(res.x, x_star, atol=1e-6)
+    assert res.f == pytest.approx(f(x_star), abs=1e-9)
+
+
+def test_rosenbrock_minimum():
+    f, g = _rosenbrock()
+    res = scg(f, g, np.array([-1.2, 1.0]), max_iter=500, x_tol=1e-10, f_tol=1e-14)
+    np.testing.assert_allclose(res.x, [1.0, 1.0], atol=1e-4)
+    assert res.converged
+    assert res.n_iter < 500
+
+
+def test_f_never_increases_and_history_consistent():
+    f, g = _rosenbrock()
+    res = scg(f, g, np.array([-1.5, 2.0]), max_iter=200)
+    h = np.asarray(res.history)
+    assert len(h) == res.n_iter + 1
+    assert h[0] == pytest.approx(f(np.array([-1.5, 2.0])))
+    assert np.all(np.diff(h) <= 0.0)
+    assert h[-1] == pytest.approx(res.f)
+    assert res.f == pytest.approx(f(res.x))
+
+
+def test_max_iter_respected_and_counts():
+    f, g = _rosenbrock()
+    res = scg(f, g, np.array([-1.2, 1.0]), max_iter=7)
+    assert res.n_iter == 7
+    assert not res.converged
+    assert res.n_fev == 1 + 7  # one per iteration plus the initial one
+    assert res.n_gev <= 1 + 2 * 7
+    res0 = scg(f, g, np.array([-1.2, 1.0]), max_iter=0)
+    assert res0.n_iter == 0 and np.array_equal(res0.x, [-1.2, 1.0])
+
+
+def test_shape_preserved():
+    f, g, x_star = _quadratic(6, seed=3)
+    res = scg(lambda X: f(X.ravel()), lambda X: g(X.ravel()).reshape(2, 3),
+              np.zeros((2, 3)), max_iter=50)
+    assert res.x.shape == (2, 3)
+    np.testing.assert_allclose(res.x.ravel(), x_star, atol=1e-6)
+
+
+def test_starting_at_the_minimum_stops_immediately():
+    f, g, x_star = _quadratic(4, seed=1)
+    res = scg(f, g, x_star, max_iter=50)
+    assert res.converged
+    np.testing.assert_allclose(res.x, x_star, atol=1e-12)
+
+
+@pytest.mark.parametrize("kw", [dict(max_iter=-1), dict(max_iter=2.5), dict(x_tol=-1.0),
+                                dict(f_tol=-1e-3), dict(sigma0=0.0), dict(beta=-1.0)])
+def test_bad_arguments_raise(kw):
+    f, g = _rosenbrock()
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        scg(f, g, np.zeros(2), **kw)

@@ -1,0 +1,170 @@
+"""Tests of accurate online SVR (Ma, Theiler & Perkins 2003): KKT, batch equality, forgetting."""
+
+import numpy as np
+import pytest
+from sklearn.svm import SVR
+
+from sbrl.fa.svr import OnlineSVR
+
+
+def _data(n=200, seed=0, d=2):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-3, 3, size=(n, d))
+    y = np.sin(X[:, 0]) * np.cos(X[:, 1]) + 0.1 * rng.normal(size=n)
+    return X, y
+
+
+def assert_kkt(model, C, eps, tol=1e-8):
+    X, y, theta = model.X_, model.y_, model.coef_
+    h = model.predict(X) - y  # margin function, recomputed from scratch
+    S, E, R = model.margin_support_, model.error_support_, model.remaining_
+    assert len(S) + len(E) + len(R) == len(y)
+    assert abs(theta.sum()) < tol  # Σθ = 0
+    # margin set: on the tube edge, 0 < |θ| < C, θ of the opposite sign to h
+    np.testing.assert_allclose(np.abs(h[S]), eps, atol=tol)
+    assert np.all(np.abs(theta[S]) <= C + tol)
+    assert np.all(theta[S] * h[S] <= tol)
+    # error set: |θ| = C and outside (or on) the tube on the side θ says
+    np.testing.assert_allclose(np.abs(theta[E]), C, atol=tol)
+    assert np.all(h[E][theta[E] > 0] <= -eps + tol)
+    assert np.all(h[E][theta[E] < 0] >= eps - tol)
+    # remaining set: θ = 0, inside the tube
+    np.testing.assert_array_equal(theta[R], 0.0)
+    assert np.all(np.abs(h[R]) <= eps + tol)
+    # the maintained margins agree with the recomputed ones
+    np.testing.assert_allclose(model.margins_, h, atol=1e-8)
+
+
+@pytest.mark.parametrize("C, eps, gamma", [(5.0, 0.1, 0.5), (1.0, 0.05, 2.0), (50.0, 0.2, 0.3),
+                                          (2.0, 0.0, 0.5)])
+def test_incremental_training_satisfies_kkt_and_matches_batch_svr(C, eps, gamma):
+    X, y = _data(seed=int(C))
+    model = OnlineSVR(C=C, epsilon=eps, gamma=gamma)
+    for xi, yi in zip(X, y):  # strictly one sample at a time
+        model.partial_fit(xi, yi)
+        if len(model.y_) in (1, 2, 10, 57):
+            assert_kkt(model, C, eps)
+    assert_kkt(model, C, eps)
+    batch = SVR(kernel="rbf", C=C, epsilon=eps, gamma=gamma, tol=1e-10).fit(X, y)
+    Xt = np.random.default_rng(9).uniform(-3, 3, size=(100, 2))
+    np.testing.assert_allclose(model.predict(Xt), batch.predict(Xt), atol=1e-4)
+    np.testing.assert_array_equal(model.support_, np.sort(batch.support_))
+    assert model.n_support_ == len(batch.support_)
+    # θ is less well determined than f (libsvm stops at its KKT tolerance): looser check
+    np.testing.assert_allclose(model.dual_coef_, batch.dual_coef_.ravel()[
+        np.argsort(batch.support_)], atol=1e-3)
+    assert model.intercept_ == pytest.approx(float(batch.intercept_[0]), abs=1e-4)
+    np.testing.assert_array_equal(model.support_vectors_, X[model.support_])
+
+
+def test_solution_does_not_depend_on_the_order_of_samples():
+    X, y = _data(n=120, seed=3)
+    a = OnlineSVR(C=3.0, epsilon=0.1, gamma=1.0).fit(X, y)
+    perm = np.random.default_rng(4).permutation(len(y))
+    b = OnlineSVR(C=3.0, epsilon=0.1, gamma=1.0).fit(X[perm], y[perm])
+    Xt = np.random.default_rng(5).uniform(-3, 3, size=(50, 2))
+    np.testing.assert_allclose(a.predict(Xt), b.predict(Xt), atol=1e-9)
+    np.testing.assert_array_equal(np.sort(perm[b.support_]), a.support_)
+
+
+def test_forget_equals_training_without_the_sample():
+    C, eps, gamma = 2.0, 0.05, 0.8
+    X, y = _data(n=150, seed=1)
+    full = OnlineSVR(C=C, epsilon=eps, gamma=gamma).fit(X, y)
+    Xt = np.random.default_rng(2).uniform(-3, 3, size=(60, 2))
+    # one sample from each set: margin SV, error SV, remaining
+    picks = [full.margin_support_[0], full.error_support_[0], full.remaining_[0]]
+    for k in picks:
+        model = OnlineSVR(C=C, epsilon=eps, gamma=gamma).fit(X, y)
+        model.forget(k)
+        ref = OnlineSVR(C=C, epsilon=eps, gamma=gamma).fit(np.delete(X, k, 0),
+                                                            np.delete(y, k))
+        np.testing.assert_allclose(model.predict(Xt), ref.predict(Xt), atol=1e-9)
+        np.testing.assert_array_equal(model.support_, ref.support_)
+        np.testing.assert_allclose(model.coef_, ref.coef_, atol=1e-8)
+        assert_kkt(model, C, eps)
+
+
+def test_sliding_window_by_forgetting_the_oldest():
+    C, eps, gamma = 4.0, 0.1, 1.0
+    X, y = _data(n=160, seed=6)
+    model = OnlineSVR(C=C, epsilon=eps, gamma=gamma)
+    for i in range(len(y)):
+        model.partial_fit(X[i], y[i])
+        if len(model.y_) > 60:
+            model.forget(0)
+    assert len(model.y_) == 60
+    assert_kkt(model, C, eps)
+    batch = SVR(C=C, epsilon=eps, gamma=gamma, tol=1e-10).fit(X[-60:], y[-60:])
+    np.testing.assert_allclose(model.predict(X), batch.predict(X), atol=1e-4)
+    np.testing.assert_array_equal(model.X_, X[-60:])
+
+
+def test_duplicate_inputs():
+    rng = np.random.default_rng(3)
+    X = rng.integers(0, 6, size=(150, 2)).astype(float)  # only 36 distinct inputs
+    y = np.sin(X[:, 0]) + 0.3 * rng.normal(size=150)
+    model = OnlineSVR(C=5.0, epsilon=0.1, gamma=0.5).fit(X, y)
+    assert_kkt(model, 5.0, 0.1)
+    batch = SVR(C=5.0, epsilon=0.1, gamma=0.5, tol=1e-10).fit(X, y)
+    np.testing.assert_allclose(model.predict(X), batch.predict(X), atol=1e-4)
+
+
+def test_bounds_normalisation_and_custom_kernel():
+    X, y = _data(n=80, seed=7)
+    lower, upper = np.array([-3.0, -3.0]), np.array([3.0, 3.0])
+    # x̃ = (x + 3) / 6 on these bounds, so γ on x̃ equals γ/36 on x
+    a = OnlineSVR(C=2.0, epsilon=0.1, gamma=18.0, bounds=(lower, upper)).fit(X, y)
+    np.testing.assert_allclose(a._k(lower[None], upper[None]), np.exp(-18.0 * 2))
+    b = OnlineSVR(C=2.0, epsilon=0.1, gamma=0.5).fit(X, y)
+    np.testing.assert_allclose(a.predict(X), b.predict(X), atol=1e-9)
+    lin = OnlineSVR(C=2.0, epsilon=0.1, kernel=lambda A, B: A @ B.T).fit(X, y)
+    batch = SVR(kernel="linear", C=2.0, epsilon=0.1, tol=1e-10).fit(X, y)
+    np.testing.assert_allclose(lin.predict(X), batch.predict(X), atol=1e-4)
+
+
+def test_small_cases():
+    model = OnlineSVR(C=1.0, epsilon=0.1, gamma=1.0)
+    np.testing.assert_array_equal(model.predict(np.zeros((2, 1))), 0.0)
+    model.partial_fit([0.0], 1.0)
+    assert abs(model.predict([[0.0]])[0] - 1.0) <= 0.1 + 1e-12
+    model.partial_fit(np.array([[1.0], [2.0]]), np.array([0.0, -1.0]))  # a batch
+    assert len(model.y_) == 3
+    assert_kkt(model, 1.0, 0.1)
+    model.forget(-1)
+    assert len(model.y_) == 2
+    with pytest.raises(IndexError):
+        model.forget(5)
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(C=0.0), "C"), (dict(epsilon=-0.1), "epsilon"), (dict(gamma=0.0), "gamma"),
+    (dict(kernel=3), "kernel"), (dict(bounds=([0.0], [0.0])), "bounds"),
+    (dict(max_steps=0), "max_steps"),
+])
+def test_bad_hyperparameters_raise(kw, name):
+    with pytest.raises(ValueError, match=name):
+        OnlineSVR(**kw).partial_fit([0.0], 0.0)
+
+
+def test_save_load_roundtrip_and_continue(tmp_path):
+    X, y = _data(n=120, seed=11)
+    a = OnlineSVR(C=3.0, epsilon=0.1, gamma=1.0, bounds=([-3, -3], [3, 3]))
+    a.fit(X[:100], y[:100])
+    a.save_npz(tmp_path / "svr.npz")
+    b = OnlineSVR.load_npz(tmp_path / "svr.npz")
+    np.testing.assert_array_equal(a.predict(X), b.predict(X))
+    np.testing.assert_array_equal(a.support_, b.support_)
+    for m in (a, b):  # both keep learning and forgetting identically
+        m.partial_fit(X[100:], y[100:])
+        m.forget(3)
+    np.testing.assert_allclose(a.predict(X), b.predict(X), atol=1e-9)
+    assert_kkt(b, 3.0, 0.1)
+
+
+def test_sklearn_clone():
+    from sklearn.base import clone
+
+    a = OnlineSVR(C=2.0, epsilon=0.05, gamma=0.7).fit(*_data(n=30))
+    twin = clone(a)
+    assert twin.get_params() == a.get_params() and twin.n_samples_ == 0
