@@ -10,6 +10,9 @@ defaults:
   - data: null
   - env: null
   - fa: null
+  - agent: null
+  - exploration: null
+  - evaluation: null
   - arm: null
   - experiment: null
   - override hydra/job_logging: sbrl

@@ -125,6 +125,142 @@ class MultiOutputRVMConf(OnlineRVMConf):
             _positive(self, "n_outputs")
 
 
+@dataclass
+class MLPQNetworkConf:
+    """:class:`sbrl.fa.nn.MLPQNetwork`: tanh MLP trained by scaled conjugate gradient."""
+
+    _target_: str = "sbrl.fa.nn.MLPQNetwork"
+    hidden: List[int] = field(default_factory=lambda: [20, 20])
+    scg_iterations: int = 20
+    bounds: Optional[List[List[float]]] = None
+    warm_start: bool = True
+
+    def __post_init__(self) -> None:
+        _require(all(h > 0 for h in self.hidden), "hidden", f"must be positive layer sizes (got {list(self.hidden)})")
+        _positive(self, "scg_iterations")
+        _check_bounds(self.bounds)
+
+
+@dataclass
+class GPTDConf:
+    """:class:`sbrl.fa.gptd.GPTD`: online sparse GPTD (Engel, Mannor & Meir 2003, 2005)."""
+
+    _target_: str = "sbrl.fa.gptd.GPTD"
+    gamma: float = 1.0
+    bounds: Optional[List[List[float]]] = None
+    nu: float = 0.1
+    sigma0: float = 0.1
+    eta: Optional[float] = None
+    discount: float = 0.99
+    method: str = "deterministic"
+
+    def __post_init__(self) -> None:
+        _positive(self, "gamma", "sigma0")
+        _non_negative(self, "nu")
+        _require(0 <= self.discount <= 1, "discount", f"must be in [0, 1] (got {self.discount})")
+        _require(self.method in ("deterministic", "monte_carlo"), "method",
+                 f"must be 'deterministic' or 'monte_carlo' (got {self.method!r})")
+        _check_bounds(self.bounds)
+
+
+# --------------------------------------------------------------------------------------
+# Exploration (conf/exploration/) and agents (conf/agent/)
+# --------------------------------------------------------------------------------------
+@dataclass
+class EpsilonGreedyConf:
+    """ε-greedy with ε = max(end, start · factor^t); give ``factor`` or ``steps``."""
+
+    _target_: str = "sbrl.policies.EpsilonGreedy"
+    start: float = 1.0
+    end: float = 0.1
+    factor: Optional[float] = None
+    steps: Optional[int] = None
+
+    def __post_init__(self) -> None:
+        _require(0 < self.start <= 1, "start", f"must be in (0, 1] (got {self.start})")
+        _require(0 < self.end <= 1, "end", f"must be in (0, 1] (got {self.end})")
+        _require(self.factor is not None or self.steps is not None, "factor", "or steps must be set")
+        if self.factor is not None:
+            _require(0 < self.factor <= 1, "factor", f"must be in (0, 1] (got {self.factor})")
+        if self.steps is not None:
+            _positive(self, "steps")
+
+
+@dataclass
+class SoftmaxConf:
+    """Boltzmann exploration with temperature τ = max(end, start · factor^t)."""
+
+    _target_: str = "sbrl.policies.Softmax"
+    start: float = 3.0
+    end: float = 0.005
+    factor: Optional[float] = None
+    steps: Optional[int] = None
+
+    def __post_init__(self) -> None:
+        _positive(self, "start", "end")
+        _require(self.factor is not None or self.steps is not None, "factor", "or steps must be set")
+        if self.factor is not None:
+            _require(0 < self.factor <= 1, "factor", f"must be in (0, 1] (got {self.factor})")
+        if self.steps is not None:
+            _positive(self, "steps")
+
+
+@dataclass
+class FittedQConf:
+    """The minibatch fitted-Q agent (Algorithm 2) and its named heuristics."""
+
+    kind: str = "fitted_q"
+    discount: float = 0.99
+    n_minibatches: int = 200
+    samples_per_minibatch: int = 1000
+    #: Train the same model in place (neural fitted Q) instead of a fresh one per minibatch.
+    warm_start: bool = False
+    filter: str = "rmse"          # sbrl.heuristics.FILTERS
+    filter_threshold: float = 1.0  # τ of the RMSE filter
+    blend: str = "union"          # sbrl.heuristics.BLENDS
+    blend_c: float = 1.0          # c of w <- (1 - c) w + c w_new
+    transfer: str = "snapshot"    # sbrl.heuristics.TRANSFERS
+
+    def __post_init__(self) -> None:
+        from sbrl.heuristics import BLENDS, FILTERS, TRANSFERS
+
+        _require(0 <= self.discount <= 1, "discount", f"must be in [0, 1] (got {self.discount})")
+        _positive(self, "n_minibatches", "samples_per_minibatch", "filter_threshold")
+        _require(0 < self.blend_c <= 1, "blend_c", f"must be in (0, 1] (got {self.blend_c})")
+        for key, table in (("filter", FILTERS), ("blend", BLENDS), ("transfer", TRANSFERS)):
+            value = getattr(self, key)
+            _require(value in table, key, f"must be one of {sorted(table)} (got {value!r})")
+
+
+@dataclass
+class OnlineAgentConf:
+    """An online agent (GPTD; chapter 3's online SARSA) run in minibatch-sized chunks."""
+
+    kind: str = "online"
+    discount: float = 0.99
+    n_minibatches: int = 200
+    samples_per_minibatch: int = 1000
+
+    def __post_init__(self) -> None:
+        _require(0 <= self.discount <= 1, "discount", f"must be in [0, 1] (got {self.discount})")
+        _positive(self, "n_minibatches", "samples_per_minibatch")
+
+
+@dataclass
+class EvaluationConf:
+    """Greedy evaluation episodes after every minibatch, from fixed start states."""
+
+    n_start_states: int = 10
+    start_seed: int = 12345
+    max_steps: int = 1000
+    metric: str = "steps"  # steps (to the goal) | mean_reward (per step)
+
+    def __post_init__(self) -> None:
+        _positive(self, "n_start_states", "max_steps")
+        _require(self.metric in ("steps", "mean_reward", "return"), "metric",
+                 f"must be steps, mean_reward or return (got {self.metric!r})")
+
+
 # --------------------------------------------------------------------------------------
 # Environments (conf/env/)
 # --------------------------------------------------------------------------------------
@@ -214,10 +350,17 @@ def register_configs() -> None:
         "frvm_schema": FixedBasisRVMConf,
         "orvm_schema": OnlineRVMConf,
         "morvm_schema": MultiOutputRVMConf,
+        "nn_schema": MLPQNetworkConf,
+        "gptd_schema": GPTDConf,
     }.items():
         cs.store(group="fa", name=name, node=node)
     cs.store(group="data", name="curve_schema", node=CurveDataConf)
     cs.store(group="env", name="env_schema", node=EnvConf)
+    cs.store(group="exploration", name="epsilon_greedy_schema", node=EpsilonGreedyConf)
+    cs.store(group="exploration", name="softmax_schema", node=SoftmaxConf)
+    cs.store(group="agent", name="fitted_q_schema", node=FittedQConf)
+    cs.store(group="agent", name="online_schema", node=OnlineAgentConf)
+    cs.store(group="evaluation", name="evaluation_schema", node=EvaluationConf)
 
 
 #: The groups whose values :func:`validate` checks through their dataclass.

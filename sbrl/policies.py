@@ -13,7 +13,7 @@ A policy sees only the Q values of the actions in the current state; agents call
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -70,6 +70,12 @@ class EpsilonGreedy:
             return int(rng.integers(len(q)))
         return greedy(q, rng)
 
+    def choose(self, q_of_state: Callable[[], np.ndarray], n_actions: int, rng: np.random.Generator) -> int:
+        """Like :meth:`select`, but computes the Q values only when it exploits."""
+        if rng.random() < self.epsilon:
+            return int(rng.integers(n_actions))
+        return greedy(q_of_state(), rng)
+
 
 class Softmax:
     """Boltzmann exploration: P(a) ∝ exp(Q(s, a) / τ), τ decaying."""
@@ -93,6 +99,9 @@ class Softmax:
 
     def select(self, q: np.ndarray, rng: np.random.Generator) -> int:
         return int(rng.choice(len(q), p=self.probabilities(q)))
+
+    def choose(self, q_of_state: Callable[[], np.ndarray], n_actions: int, rng: np.random.Generator) -> int:
+        return self.select(q_of_state(), rng)
 
 
 def greedy(q: np.ndarray, rng: Optional[np.random.Generator] = None) -> int:

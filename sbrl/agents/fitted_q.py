@@ -1,0 +1,204 @@
+"""Minibatch fitted-Q learning: RVM-RL (Algorithm 2) and, with ``fa=nn``, neural fitted Q.
+
+One minibatch, top to bottom (Figure 4.1):
+
+1. **collect** N samples (s, a, r, s') with ε-greedy on the target FA; on reaching the
+   goal (termination) the env restarts from a random state and collection goes on;
+2. **targets**: y = r + γ max_a Q_FA(s', a) (Q-learning; y = r at a terminal state);
+   the stored snapshot transitions are added with targets recomputed the same way;
+3. **train** a new FA: for RVM-RL a fresh RVM whose initial bases are the transferred RVs
+   (``fit(X, y, initial_basis=X_transfer, initial_targets=y_transfer)``); for neural
+   fitted Q the same network, warm-started, for a few SCG iterations;
+4. **evaluate** it by its training RMSE and **filter** (:mod:`sbrl.heuristics`);
+5. if accepted, **blend** it into the target FA and **store** its RVs for transfer;
+6. decay ε (× c_ε, down to a floor) and run the greedy evaluation episodes.
+
+The env is stepped unwrapped (no gymnasium wrappers in the inner loop); each minibatch
+starts from a fresh reset, so the minibatch boundary is the only truncation.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Dict, Optional
+
+import numpy as np
+from sklearn.base import clone
+
+from sbrl.agents.common import StateActionInputs, Transitions, as_state, greedy_evaluation, make_env
+from sbrl.policies import EpsilonGreedy
+
+log = logging.getLogger(__name__)
+
+LogFn = Callable[[int, Dict[str, float]], None]
+
+
+@dataclass
+class Timers:
+    """Seconds spent in each phase of a run (logged; read by ``make bench``)."""
+
+    env_step: float = 0.0
+    action_selection: float = 0.0
+    fit: float = 0.0
+    targets: float = 0.0
+    evaluation: float = 0.0
+    n_env_steps: int = 0
+    n_action_selections: int = 0
+
+    def as_metrics(self) -> Dict[str, float]:
+        return {f"time_{k}": v for k, v in self.__dict__.items() if k.startswith(("env", "action", "fit", "targets", "eval"))}
+
+
+@dataclass
+class FittedQAgent:
+    """Fitted-Q iteration over minibatches with pluggable FA and heuristics.
+
+    ``fa`` is an estimator template (``RVM``, ``FixedBasisRVM``, ``MLPQNetwork``): cloned
+    for every minibatch unless ``warm_start`` (then trained in place, as NFQ's network).
+    ``filter``/``blend``/``transfer`` are the heuristics of :mod:`sbrl.heuristics`.
+    """
+
+    env_cfg: object
+    fa: object
+    filter: object
+    blend: object
+    transfer: object
+    exploration: EpsilonGreedy
+    rng: np.random.Generator
+    env_seed: int
+    gamma: float = 0.99
+    samples_per_minibatch: int = 1000
+    warm_start: bool = False
+    kernel_gamma: Optional[float] = None  # the target expansion's kernel width (RVM arms)
+    timers: Timers = field(default_factory=Timers)
+
+    def __post_init__(self) -> None:
+        self.env = make_env(self.env_cfg).unwrapped
+        self.inputs = StateActionInputs(self.env)
+        self.n_actions = self.inputs.n_actions
+        self.target = self.blend.initial_target(self.kernel_gamma, self.inputs.bounds_list())
+        self._first_reset = True
+        self._x_buffer = self.inputs.all_actions(np.zeros(len(self.inputs.bounds[0]) - 1))
+        self.last_model = None
+
+    # ----- Q of the target FA ----------------------------------------------------------
+    def q_values(self, states: np.ndarray) -> np.ndarray:
+        """(n, A) Q values of the target FA (0 before anything was learned)."""
+        states = np.atleast_2d(states)
+        if self.target is None:  # nothing accepted yet (neural fitted Q before its first fit)
+            return np.zeros((len(states), self.n_actions))
+        return np.asarray(self.target.predict(self.inputs.all_actions(states))).reshape(len(states), self.n_actions)
+
+    def _q_one(self, state: np.ndarray) -> np.ndarray:
+        if self.target is None:
+            return np.zeros(self.n_actions)
+        x = self._x_buffer  # the (A, ds + da) inputs of this state, action columns fixed
+        x[:, : len(state)] = state
+        return np.asarray(self.target.predict(x))
+
+    # ----- one minibatch ---------------------------------------------------------------
+    def collect(self) -> Transitions:
+        n, env, rng, timers = self.samples_per_minibatch, self.env, self.rng, self.timers
+        ds = len(self.inputs.bounds[0]) - self.inputs.action_values.shape[1]
+        S, S2 = np.zeros((n, ds)), np.zeros((n, ds))
+        A, R, T = np.zeros(n, dtype=int), np.zeros(n), np.zeros(n, dtype=bool)
+        seed = self.env_seed if self._first_reset else None
+        self._first_reset = False
+        s = as_state(env.reset(seed=seed)[0])
+        clock = time.perf_counter
+        for t in range(n):
+            t0 = clock()
+            a = self.exploration.choose(lambda: self._q_one(s), self.n_actions, rng)
+            t1 = clock()
+            obs, r, terminated, _, _ = env.step(a)
+            t2 = clock()
+            timers.action_selection += t1 - t0
+            timers.env_step += t2 - t1
+            s2 = as_state(obs)
+            S[t], A[t], R[t], S2[t], T[t] = s, a, r, s2, terminated
+            s = as_state(env.reset()[0]) if terminated else s2
+        timers.n_env_steps += n
+        timers.n_action_selections += n
+        return Transitions(S, A, R, S2, T)
+
+    def bellman_targets(self, batch: Transitions) -> np.ndarray:
+        """y = r + γ max_a Q_FA(s', a), and y = r where s' is terminal (Q-learning)."""
+        future = self.q_values(batch.next_states).max(axis=1)
+        return batch.rewards + self.gamma * np.where(batch.terminals, 0.0, future)
+
+    def train(self, batch: Transitions) -> Dict[str, float]:
+        """Steps 2–5 of Algorithm 2 on one collected batch; returns its summary metrics."""
+        t0 = time.perf_counter()
+        X, y = self.inputs.pairs(batch.states, batch.actions), self.bellman_targets(batch)
+        stored = self.transfer.transitions()
+        if stored is not None:
+            X0, y0 = self.inputs.pairs(stored.states, stored.actions), self.bellman_targets(stored)
+        t1 = time.perf_counter()
+        model = self.fa if self.warm_start else clone(self.fa)
+        if stored is not None:
+            model.fit(X, y, initial_basis=X0, initial_targets=y0)
+            X_all, y_all, pool = np.vstack([X, X0]), np.concatenate([y, y0]), Transitions.concatenate([batch, stored])
+        else:
+            model.fit(X, y)
+            X_all, y_all, pool = X, y, batch
+        t2 = time.perf_counter()
+        rmse = float(np.sqrt(np.mean((np.asarray(model.predict(X_all)) - y_all) ** 2)))
+        accepted = self.filter.accept(rmse)
+        if accepted:
+            self.target = self.blend.apply(self.target, model)
+            if hasattr(model, "relevance_vectors_"):
+                self.transfer.store(model.relevance_vectors_, X_all, pool)
+        self.last_model = model
+        self.timers.targets += t1 - t0
+        self.timers.fit += t2 - t1
+        metrics = {"train_rmse": rmse, "accepted": float(accepted), "epsilon": self.exploration.epsilon,
+                   "fit_seconds": t2 - t1, "target_mean": float(np.mean(y))}
+        if hasattr(model, "relevance_vectors_"):
+            metrics["new_rv"] = float(len(model.relevance_vectors_))
+        if self.target is not None and hasattr(self.target, "weights") and hasattr(self.target, "n_active"):
+            metrics["n_rv"] = float(len(self.target))
+            metrics["n_active_rv"] = float(self.target.n_active())
+        return metrics
+
+    def evaluate(self, start_states: np.ndarray, max_steps: int, record: bool = False) -> dict:
+        t0 = time.perf_counter()
+        result = greedy_evaluation(self.env_cfg, self.q_values, start_states, max_steps, record=record)
+        self.timers.evaluation += time.perf_counter() - t0
+        return result
+
+    def snapshot(self) -> Dict[str, np.ndarray]:
+        """The target FA as plain arrays (for ``.npz``)."""
+        if hasattr(self.target, "arrays"):
+            return self.target.arrays()
+        if self.target is not None and hasattr(self.target, "get_weights"):
+            return {"weights": np.asarray(self.target.get_weights())}
+        return {}
+
+
+def run_fitted_q(agent: FittedQAgent, n_minibatches: int, start_states: np.ndarray, max_steps: int,
+                 log_metrics: LogFn, metric: str, progress=None) -> None:
+    """The learning loop: ``n_minibatches`` of collect → train → evaluate, logged per minibatch
+    (step = minibatch index; step 0 is the untrained agent)."""
+    first = agent.evaluate(start_states, max_steps)
+    log_metrics(0, {metric: float(np.mean(first[_key(metric)]))})
+    for m in range(1, n_minibatches + 1):
+        batch = agent.collect()
+        metrics = agent.train(batch)
+        agent.exploration.advance()
+        result = agent.evaluate(start_states, max_steps)
+        metrics[metric] = float(np.mean(result[_key(metric)]))
+        metrics["collected_reward"] = float(np.mean(batch.rewards))
+        metrics["goals_reached"] = float(np.sum(batch.terminals))
+        log_metrics(m, metrics)
+        log.info("minibatch %d/%d: %s %.3f, rmse %.3f%s, eps %.3f, %s RVs", m, n_minibatches, metric,
+                 metrics[metric], metrics["train_rmse"], "" if metrics["accepted"] else " (filtered)",
+                 metrics["epsilon"], int(metrics.get("n_rv", -1)))
+        if progress is not None:
+            progress.update(1)
+    log_metrics(n_minibatches, agent.timers.as_metrics())
+
+
+def _key(metric: str) -> str:
+    return {"steps": "steps", "mean_reward": "mean_reward", "return": "returns"}[metric]

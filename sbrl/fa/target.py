@@ -1,0 +1,114 @@
+"""The target function approximator of RVM-RL (Algorithm 2): a kernel expansion.
+
+    Q(x) = Σ_i w_i k(x, x_i)      (+ b with a bias basis)
+
+over the union of the relevance vectors of every accepted minibatch RVM (the "snapshot
+bases"), with the weights blended as w ← (1 − c) w + c w_new (section 4.1). Bases that the
+new RVM does not have enter the blend with w_new = 0; new bases enter with w = 0. With
+c = 1 the target is exactly the newest accepted RVM; with c < 1 old bases fade
+geometrically. Bases whose weight is exactly 0 are dropped (they cannot change Q).
+
+It starts empty (Q ≡ 0: "empty features for RVM_0") and is the Q function the agent acts
+with and takes its Bellman targets from. The RBF expansion for one state and every action
+runs compiled (numba): it is the action-selection cost of every environment step.
+"""
+
+from __future__ import annotations
+
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+from numba import njit
+
+from sbrl.kernels import RBFKernel
+
+
+@njit(cache=True)
+def _rbf_expansion(Xn: np.ndarray, Cn: np.ndarray, w: np.ndarray, gamma: float) -> np.ndarray:
+    """f(x_j) = Σ_i w_i exp(−γ ‖x̃_j − c̃_i‖²) for each normalised row x̃_j."""
+    n, d = Xn.shape
+    out = np.zeros(n)
+    for j in range(n):
+        total = 0.0
+        for i in range(Cn.shape[0]):
+            d2 = 0.0
+            for k in range(d):
+                diff = Xn[j, k] - Cn[i, k]
+                d2 += diff * diff
+            total += w[i] * np.exp(-gamma * d2)
+        out[j] = total
+    return out
+
+
+class KernelExpansion:
+    """Q(x) = Σ w_i k(x, x_i) + b for an RBF kernel on bound-normalised inputs."""
+
+    def __init__(self, gamma: float, bounds=None, n_features: Optional[int] = None):
+        self.kernel = RBFKernel(gamma=gamma, bounds=bounds)
+        lower, width = self.kernel._lower_width()
+        self.n_features = n_features if lower is None else len(lower)
+        d = self.n_features or 0
+        self._lower = np.zeros(d) if lower is None else lower
+        self._scale = np.ones(d) if width is None else 1.0 / width
+        self.gamma = float(gamma)
+        self.centres = np.zeros((0, d))
+        self.weights = np.zeros(0)
+        self.intercept = 0.0
+        self._centres_n = np.zeros((0, d))
+
+    def __len__(self) -> int:
+        return len(self.weights)
+
+    def _normalise(self, X: np.ndarray) -> np.ndarray:
+        return (np.asarray(X, dtype=float) - self._lower) * self._scale
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if len(self.weights) == 0:
+            return np.full(len(X), self.intercept)
+        return _rbf_expansion(self._normalise(X), self._centres_n, self.weights, self.gamma) + self.intercept
+
+    def set(self, centres: np.ndarray, weights: np.ndarray, intercept: float = 0.0) -> None:
+        centres = np.asarray(centres, dtype=float).reshape(len(weights), -1)
+        keep = np.asarray(weights) != 0.0
+        self.centres = np.ascontiguousarray(centres[keep])
+        self.weights = np.ascontiguousarray(np.asarray(weights, dtype=float)[keep])
+        self.intercept = float(intercept)
+        self._centres_n = np.ascontiguousarray(self._normalise(self.centres)) if len(self.centres) else \
+            np.zeros((0, centres.shape[1]))
+
+    def union_blend(self, centres: np.ndarray, weights: np.ndarray, c: float, intercept: float = 0.0) -> None:
+        """RV(FA) ← RV(FA) ∪ RV(new);  w(FA) ← (1 − c) w(FA) + c w(new)  (Algorithm 2).
+
+        Bases are matched by their exact input vector (transferred RVs are copies)."""
+        centres = np.asarray(centres, dtype=float).reshape(len(weights), -1)
+        index = {row.tobytes(): i for i, row in enumerate(self.centres)}
+        merged_c = list(self.centres)
+        merged_w = list((1.0 - c) * self.weights)
+        for row, w_new in zip(centres, np.asarray(weights, dtype=float)):
+            i = index.get(row.tobytes())
+            if i is None:
+                index[row.tobytes()] = len(merged_c)
+                merged_c.append(row)
+                merged_w.append(c * w_new)
+            else:
+                merged_w[i] += c * w_new
+        d = centres.shape[1] if len(centres) else self.centres.shape[1]
+        self.set(np.array(merged_c).reshape(-1, d), np.array(merged_w), (1.0 - c) * self.intercept + c * intercept)
+
+    def n_active(self, threshold: float = 1e-5) -> int:
+        """Bases with |w| > threshold (section 6.4's "active RVs")."""
+        return int(np.sum(np.abs(self.weights) > threshold))
+
+    def arrays(self) -> dict:
+        """Snapshot as plain arrays (for ``.npz``)."""
+        lower = self._lower
+        upper = lower + 1.0 / self._scale
+        return {"centres": self.centres, "weights": self.weights, "intercept": np.array(self.intercept),
+                "gamma": np.array(self.gamma), "lower": lower, "upper": upper}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict) -> "KernelExpansion":
+        fa = cls(float(arrays["gamma"]), bounds=[arrays["lower"].tolist(), arrays["upper"].tolist()])
+        fa.set(arrays["centres"], arrays["weights"], float(arrays["intercept"]))
+        return fa
