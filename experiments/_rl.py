@@ -66,7 +66,7 @@ def build_fitted_q(cfg: DictConfig):
 
 def run_minibatch_job(cfg: DictConfig, run) -> None:
     """Train the arm for ``agent.n_minibatches``, evaluating greedily after each; log the
-    learning curve and the final target FA (``target.npz``)."""
+    learning curve, the final target FA (``target.npz``) and the evaluation set-up."""
     from sbrl.agents.fitted_q import run_fitted_q
 
     ev = cfg.evaluation
@@ -82,4 +82,6 @@ def run_minibatch_job(cfg: DictConfig, run) -> None:
             agent = GPTDAgent.from_config(cfg, build_fa(cfg))
             run_online(agent, n, int(cfg.agent.samples_per_minibatch), starts, ev.max_steps,
                        run.log_metrics, ev.metric, progress=bar)
-    run.log_npz("target", **agent.snapshot(), start_states=starts)
+    run.log_model("target", agent.model)
+    run.log_npz("evaluation", start_states=starts, bounds=np.asarray(agent.inputs.bounds),
+                action_values=agent.inputs.action_values)

@@ -330,6 +330,12 @@ class Config:
     module: Optional[str] = None
     #: The arm (the compared method) this job runs; sweeps go over ``arm=`` options.
     arm: Optional[str] = None
+    #: For figures that analyse trained agents: the experiment whose runs they read.
+    source: Optional[str] = None
+    #: Settings of such analyses (a start state, an episode length, a grid size).
+    start_state: Optional[List[float]] = None
+    max_steps: Optional[int] = None
+    grid: Optional[int] = None
     #: Per-profile counts; ``scale`` is the selected profile's entry.
     scales: Dict[str, Any] = field(default_factory=dict)
     scale: Any = None
@@ -361,6 +367,7 @@ def register_configs() -> None:
     cs.store(group="agent", name="fitted_q_schema", node=FittedQConf)
     cs.store(group="agent", name="online_schema", node=OnlineAgentConf)
     cs.store(group="evaluation", name="evaluation_schema", node=EvaluationConf)
+    cs.store(group="agent", name="svr_actor_critic_schema", node=SVRActorCriticConf)
 
 
 #: The groups whose values :func:`validate` checks through their dataclass.
@@ -382,3 +389,39 @@ def validate(cfg: DictConfig) -> None:
                 OmegaConf.to_object(node)  # runs the dataclass's __post_init__ checks
             except ConfigValueError as err:
                 raise ConfigValueError(f"{group}.{err.key}", err.message) from None
+
+
+# --------------------------------------------------------------------------------------
+# The actor-critic online-SVR agent (Table 4.1; conf/agent/svr_actor_critic.yaml)
+# --------------------------------------------------------------------------------------
+@dataclass
+class SVRParamsConf:
+    """One accurate online SVR (:class:`sbrl.fa.svr.OnlineSVR`): box constraint C, tube
+    width ε, RBF γ_k on inputs normalised to [0, 1]. Checked by the agent's schema."""
+
+    C: float = 1.0
+    epsilon: float = 0.1
+    gamma: float = 1.0
+
+
+@dataclass
+class SVRActorCriticConf:
+    """:mod:`sbrl.agents.svr_actor_critic`: online-SVR critic V(s) and actor p(s, a)."""
+
+    kind: str = "svr_actor_critic"
+    discount: float = 0.99
+    n_minibatches: int = 200
+    samples_per_minibatch: int = 1000
+    actor_step: float = 0.5   # β of p(s, a) <- p(s, a) + β δ
+    max_samples: int = 300    # training-set window of each SVR (oldest forgotten first)
+    critic: SVRParamsConf = field(default_factory=SVRParamsConf)
+    actor: SVRParamsConf = field(default_factory=SVRParamsConf)
+
+    def __post_init__(self) -> None:
+        _require(0 <= self.discount <= 1, "discount", f"must be in [0, 1] (got {self.discount})")
+        _positive(self, "n_minibatches", "samples_per_minibatch", "actor_step", "max_samples")
+        for name in ("critic", "actor"):
+            svr = getattr(self, name)
+            _require(svr.C > 0, f"{name}.C", f"must be > 0 (got {svr.C})")
+            _require(svr.epsilon >= 0, f"{name}.epsilon", f"must be >= 0 (got {svr.epsilon})")
+            _require(svr.gamma > 0, f"{name}.gamma", f"must be > 0 (got {svr.gamma})")

@@ -78,15 +78,20 @@ def client():
     return MlflowClient(tracking_uri=tracking_uri())
 
 
+def _transient(err: Exception) -> bool:
+    """A locked/busy SQLite database, or two processes creating a new store's tables at once."""
+    text = str(err).lower()
+    return "locked" in text or "busy" in text or ("table" in text and "already exists" in text)
+
+
 def with_retry(fn: Callable[..., T], *args: Any, attempts: int = 30, **kwargs: Any) -> T:
-    """Call ``fn``, retrying with back-off while SQLite reports a locked database."""
+    """Call ``fn``, retrying with back-off while the SQLite store is busy (see ``_transient``)."""
     delay = 0.05
     for attempt in range(attempts):
         try:
             return fn(*args, **kwargs)
         except Exception as err:  # MlflowException wraps sqlalchemy's OperationalError
-            text = str(err).lower()
-            if attempt + 1 == attempts or not ("locked" in text or "busy" in text):
+            if attempt + 1 == attempts or not _transient(err):
                 raise
             time.sleep(delay)
             delay = min(delay * 2, 2.0)
@@ -324,12 +329,55 @@ class JobRun:
             path.write_text(text)
             with_retry(self.client.log_artifact, self.run_id, str(path))
 
+    def log_model(self, name: str, model) -> None:
+        """Save a fitted model's own ``.npz`` snapshot (``model.save_npz``) as ``<name>.npz``;
+        ``sbrl.fa.load_npz`` reloads it."""
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / f"{name}.npz"
+            model.save_npz(path)
+            with_retry(self.client.log_artifact, self.run_id, str(path))
+
     def log_npz(self, name: str, **arrays: np.ndarray) -> None:
         """Save arrays as ``<name>.npz`` (plain arrays, never pickles) among the artifacts."""
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / f"{name}.npz"
             np.savez(path, **{k: np.asarray(v) for k, v in arrays.items()})
             with_retry(self.client.log_artifact, self.run_id, str(path))
+
+
+# --------------------------------------------------------------------------------------
+# Reading what other jobs logged (figures that analyse another figure's trained agents)
+# --------------------------------------------------------------------------------------
+def find_job_run(figure: str, arm: str, seed: int, profile: str):
+    """The latest FINISHED job run of (figure, arm, seed, profile), or None."""
+    mlflow_client = client()
+    exp = with_retry(mlflow_client.get_experiment_by_name, figure)
+    if exp is None:
+        return None
+    runs = with_retry(
+        mlflow_client.search_runs, [exp.experiment_id],
+        filter_string=(f"attributes.status = 'FINISHED' and tags.`{TAG_KIND}` = 'job' and "
+                       f"tags.`{TAG_ARM}` = '{arm}' and tags.`{TAG_SEED}` = '{seed}' and "
+                       f"tags.`{TAG_PROFILE}` = '{profile}'"),
+        order_by=["attributes.start_time DESC"], max_results=1)
+    return runs[0] if runs else None
+
+
+def download_npz(run_id: str, name: str) -> Dict[str, np.ndarray]:
+    """The arrays of a run's ``<name>.npz`` artifact (loaded without pickle)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = with_retry(client().download_artifacts, run_id, f"{name}.npz", tmp)
+        with np.load(path, allow_pickle=False) as data:
+            return {key: data[key] for key in data.files}
+
+
+def download_model(run_id: str, name: str):
+    """A model logged with :meth:`JobRun.log_model`, rebuilt by ``sbrl.fa.load_npz``."""
+    from sbrl.fa import load_npz
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = with_retry(client().download_artifacts, run_id, f"{name}.npz", tmp)
+        return load_npz(path)
 
 
 # --------------------------------------------------------------------------------------

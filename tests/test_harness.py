@@ -30,6 +30,16 @@ def arms_of(experiment: str):
     return str(cfg.hydra.sweeper.params.arm).split(",")
 
 
+def run_smoke(experiment: str, arm: str, seed: int = 0, *extra: str):
+    """Run one smoke job; a figure that analyses another's trained agents (``source``) gets
+    the source's job of the same arm and seed first."""
+    cfg = app.compose_job([f"experiment={experiment}", "profile=smoke", f"arm={arm}", f"seed={seed}", *extra])
+    if cfg.source and tracking.find_job_run(str(cfg.source), str(cfg.arm), seed, "smoke") is None:
+        source = str(cfg.source).replace("-", "_").replace(".", "_")
+        run_smoke(source, f"{source}/{cfg.arm}", seed)
+    return cfg, app.run_job(cfg)
+
+
 # --------------------------------------------------------------------------------------
 # Bad input: one line naming the key or value, non-zero exit, no run
 # --------------------------------------------------------------------------------------
@@ -70,8 +80,7 @@ def test_compose_resolves_the_profile_scale():
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_smoke_run_of_every_experiment_and_arm(experiment, tracking_store):
     for arm in arms_of(experiment):
-        cfg = app.compose_job([f"experiment={experiment}", "profile=smoke", f"arm={arm}"])
-        run_id = app.run_job(cfg)
+        cfg, run_id = run_smoke(experiment, arm)
         run = tracking.client().get_run(run_id)
         assert run.info.status == "FINISHED"
         assert run.data.metrics, f"{experiment}/{arm} logged no metrics"
@@ -190,8 +199,7 @@ def filled_store(tmp_path_factory):
         for experiment in EXPERIMENTS:
             for arm in arms_of(experiment):
                 for seed in (0, 1):
-                    app.run_job(app.compose_job(
-                        [f"experiment={experiment}", "profile=smoke", f"arm={arm}", f"seed={seed}"]))
+                    run_smoke(experiment, arm, seed)
     return uri
 
 

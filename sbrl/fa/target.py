@@ -101,14 +101,20 @@ class KernelExpansion:
         return int(np.sum(np.abs(self.weights) > threshold))
 
     def arrays(self) -> dict:
-        """Snapshot as plain arrays (for ``.npz``)."""
+        """The expansion as plain arrays."""
         lower = self._lower
         upper = lower + 1.0 / self._scale
         return {"centres": self.centres, "weights": self.weights, "intercept": np.array(self.intercept),
                 "gamma": np.array(self.gamma), "lower": lower, "upper": upper}
 
+    def save_npz(self, path) -> None:
+        """Write to ``.npz`` in the :mod:`sbrl.fa` snapshot convention (``__class__`` + arrays)."""
+        np.savez(path, __class__=np.array(type(self).__name__), **self.arrays())
+
     @classmethod
-    def from_arrays(cls, arrays: dict) -> "KernelExpansion":
+    def load_npz(cls, path) -> "KernelExpansion":
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
         fa = cls(float(arrays["gamma"]), bounds=[arrays["lower"].tolist(), arrays["upper"].tolist()])
         fa.set(arrays["centres"], arrays["weights"], float(arrays["intercept"]))
         return fa

@@ -18,9 +18,7 @@ artifacts, so a figure can be redrawn (restyled, or with another band) without a
 from __future__ import annotations
 
 import dataclasses
-import io
 import logging
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Sequence
@@ -102,10 +100,7 @@ class Runs:
 
     def npz(self, run_id: str, name: str) -> Dict[str, np.ndarray]:
         """The arrays of a run's ``<name>.npz`` artifact (loaded without pickle)."""
-        with tempfile.TemporaryDirectory() as tmp:
-            path = tracking.with_retry(self._client.download_artifacts, run_id, f"{name}.npz", tmp)
-            with np.load(path, allow_pickle=False) as data:
-                return {key: data[key] for key in data.files}
+        return tracking.download_npz(run_id, name)
 
 
 def load_runs(figure: str, profile: Optional[str] = None) -> Runs:

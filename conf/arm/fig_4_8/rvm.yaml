@@ -1,0 +1,3 @@
+# @package _global_
+# The RVM-RL agent trained by fig-4.3.
+arm: rvm

@@ -1,0 +1,39 @@
+"""What the figures that analyse trained agents share (fig-4.4, 4.7, 4.8, 4.9).
+
+Such a figure trains nothing: its job loads the final target FA of the same (arm, seed,
+profile) from the figure that trained it (``source`` in its config, e.g. ``fig-4.3``) and
+evaluates it — a greedy trajectory, Q on a grid — logging what its report plots.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from omegaconf import DictConfig
+
+from sbrl import tracking
+from sbrl.agents.common import StateActionInputs, make_env
+
+
+def trained_agent(cfg: DictConfig):
+    """(model, inputs, q_values) of the source figure's run for this job's arm and seed;
+    ``q_values(states)`` → (n, A). Raises LookupError if that run does not exist."""
+    source = tracking.find_job_run(str(cfg.source), str(cfg.arm), int(cfg.seed), str(cfg.profile))
+    if source is None:
+        raise LookupError(f"{cfg.figure} analyses {cfg.source}'s trained agents, but {cfg.source} has no "
+                          f"FINISHED {cfg.profile} run of arm {cfg.arm!r}, seed {cfg.seed}: run "
+                          f"`make reproduce-{cfg.source}` first")
+    model = tracking.download_model(source.info.run_id, "target")
+    env = make_env(cfg.env)
+    inputs = StateActionInputs(env)
+    env.close()
+
+    def q_values(states: np.ndarray) -> np.ndarray:
+        states = np.atleast_2d(states)
+        return np.asarray(model.predict(inputs.all_actions(states))).reshape(len(states), inputs.n_actions)
+
+    return model, inputs, q_values, source.info.run_id
+
+
+def greedy_actions(q_values, states: np.ndarray) -> np.ndarray:
+    """The greedy action index in each state (the policy the trajectory followed)."""
+    return np.asarray(q_values(states)).argmax(axis=1)

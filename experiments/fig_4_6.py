@@ -1,0 +1,63 @@
+"""Pole balancing learning curves: RVM-RL vs neural fitted Q vs GPTD (Figure 4.6, section 4.2.2).
+
+After every minibatch, greedy 1000-step episodes of the current Q from 3 fixed start states
+(near upright, drawn once from the env's start distribution) give the average reward per
+step; 1.0 means the pole stayed within π/3 of upright for the whole episode. RVM-RL learns
+for 100 minibatches, NN and GPTD for 200; "reaches" is read as a mean (over runs) of at
+least 0.9 over the last 10 minibatches of the window.
+"""
+
+from __future__ import annotations
+
+from experiments._rl import run_minibatch_job
+
+CLAIMS = ("C-4.6-rvm-balances", "C-4.6-baselines-need-more")
+LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
+NEAR_ONE, WINDOW = 0.9, 10
+
+run = run_minibatch_job
+
+
+def level_at(values, minibatch: int, window: int = WINDOW) -> float:
+    """Mean over runs of the mean reward over the ``window`` minibatches ending at ``minibatch``
+    (the learning curves include step 0, the untrained agent)."""
+    end = min(minibatch, values.shape[1] - 1)
+    return float(values[:, max(1, end - window + 1): end + 1].mean())
+
+
+def report(runs):
+    import matplotlib.pyplot as plt
+
+    from sbrl.report import Claim, Rendered, curves_by_arm, plot_band
+
+    history = runs.metric_history(["mean_reward", "n_rv"])
+    curves = curves_by_arm(history, "mean_reward")
+    fig, ax = plt.subplots(figsize=(10, 4.8))
+    for arm in ("rvm", "nn", "gptd"):
+        if arm in curves:
+            plot_band(ax, *curves[arm], label=LABELS[arm])
+    ax.axvline(100, color="grey", linestyle=":", linewidth=1)
+    ax.set_xlabel("minibatch (1000 samples each)")
+    ax.set_ylabel("average reward per step (greedy)")
+    ax.set_ylim(-0.02, 1.05)
+    ax.set_title(f"fig-4.6: pole balancing ({runs.profile}, {len(runs)} runs; 95% bootstrap band)")
+    ax.legend()
+    fig.tight_layout()
+    data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
+
+    if not all(a in curves for a in LABELS):
+        return Rendered(fig, data, [Claim(c, "", "needs the rvm, nn and gptd arms", None) for c in CLAIMS])
+    half = curves["rvm"][1].shape[1] - 1  # 100 at paper scale
+    full = curves["nn"][1].shape[1] - 1   # 200 at paper scale
+    rvm = level_at(curves["rvm"][1], half)
+    nn_half, nn_full = level_at(curves["nn"][1], half), level_at(curves["nn"][1], full)
+    g_half, g_full = level_at(curves["gptd"][1], half), level_at(curves["gptd"][1], full)
+    claims = [
+        Claim("C-4.6-rvm-balances", "RVM-RL reaches an average reward near 1.0 within 100 minibatches",
+              f"RVM-RL {rvm:.3f} (minibatches {half - WINDOW + 1}-{half})", bool(rvm >= NEAR_ONE),
+              note=f"near 1.0 = at least {NEAR_ONE}, mean over runs and the last {WINDOW} minibatches"),
+        Claim("C-4.6-baselines-need-more", "NN and GPTD do not within 100 minibatches; they do by 200",
+              f"NN {nn_half:.3f} at {half}, {nn_full:.3f} at {full}; GPTD {g_half:.3f} at {half}, {g_full:.3f} at {full}",
+              bool(nn_half < NEAR_ONE and g_half < NEAR_ONE and nn_full >= NEAR_ONE and g_full >= NEAR_ONE)),
+    ]
+    return Rendered(figure=fig, data=data, claims=claims)

@@ -1,0 +1,63 @@
+"""A greedy 1000-step pole-balancing trajectory of the trained RVM-RL agent (Figure 4.7).
+
+For every seed of fig-4.6's RVM-RL arm the job rolls out the final greedy policy for 1000
+steps from the first of fig-4.6's evaluation start states (near upright) and logs the cart
+position and pole angle. "Centred and upright" is read as |x| < 1.2 m (half the track) and
+|θ − π| < π/3 (the rewarded band) at every step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from experiments._trained import greedy_actions, trained_agent
+from sbrl import tracking
+from sbrl.agents.common import greedy_evaluation
+
+CLAIMS = ("C-4.7-centred-upright",)
+CENTRE, UPRIGHT = 1.2, np.pi / 3
+
+
+def run(cfg, run) -> None:
+    _, inputs, q_values, source = trained_agent(cfg)
+    start = tracking.download_npz(source, "evaluation")["start_states"][:1]
+    result = greedy_evaluation(cfg.env, q_values, start, int(cfg.max_steps), record=True)
+    path = result["trajectories"][0]
+    x, theta = path[:, 0], path[:, 2]
+    run.set_tag("sbrl.source_run", source)
+    run.log_metrics(0, {"max_abs_x": float(np.abs(x).max()), "max_abs_angle_error": float(np.abs(theta - np.pi).max()),
+                        "mean_reward": float(result["mean_reward"][0]),
+                        "centred_upright": float(np.abs(x).max() < CENTRE and np.abs(theta - np.pi).max() < UPRIGHT)})
+    run.log_npz("trajectory", states=path, actions=inputs.action_values[greedy_actions(q_values, path[:-1]), 0])
+
+
+def report(runs):
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from sbrl.report import Claim, Rendered
+
+    first = runs.frame.iloc[0]
+    states = runs.npz(first.run_id, "trajectory")["states"]
+    t = np.arange(len(states))
+    fig, (ax_x, ax_t) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    ax_x.plot(t, states[:, 0])
+    ax_x.axhspan(-CENTRE, CENTRE, color="tab:green", alpha=0.08)
+    ax_x.set_ylabel("cart position x (m)")
+    ax_x.set_ylim(-2.5, 2.5)
+    ax_t.plot(t, states[:, 2])
+    ax_t.axhline(np.pi, color="k", linestyle=":", linewidth=1)
+    ax_t.axhspan(np.pi - UPRIGHT, np.pi + UPRIGHT, color="tab:green", alpha=0.08)
+    ax_t.set_ylabel("pole angle θ (rad, π = upright)")
+    ax_t.set_xlabel("time step")
+    ax_x.set_title(f"fig-4.7: greedy RVM-RL pole balancing, seed {first.seed} ({runs.profile})")
+    fig.tight_layout()
+    data = runs.frame[["seed", "metrics.max_abs_x", "metrics.max_abs_angle_error", "metrics.mean_reward",
+                       "metrics.centred_upright"]].rename(columns=lambda c: c.replace("metrics.", ""))
+    share = float(data["centred_upright"].mean())
+    claim = Claim(CLAIMS[0], "the cart stays near the centre and θ near π for the whole run",
+                  f"{share:.0%} of {len(data)} runs; max |x| median {data['max_abs_x'].median():.2f} m, "
+                  f"max |θ-π| median {data['max_abs_angle_error'].median():.2f} rad",
+                  bool(share >= 0.8), note=f"per run: |x| < {CENTRE} m and |θ-π| < π/3 at all 1000 steps; "
+                                          "holds if at least 80% of runs do")
+    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim])

@@ -1,0 +1,166 @@
+"""Shared parts of the RVM estimators: prediction (eq. 2.15–2.16), the gradient of the mean
+for action search (eq. 5.1), and ``.npz`` snapshots (arrays + a JSON string, never pickle)."""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Dict, Tuple
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.exceptions import NotFittedError
+
+from ..kernels import Kernel, kernel_from_dict, make_kernel, to_builtin
+from ._validation import check_X
+
+SNAPSHOT_FORMAT = 1
+
+_THREADPOOLS = None
+
+
+def single_threaded_blas():
+    """Context manager limiting BLAS to one thread. The RVM's linear algebra is many small
+    (M × M, M ≈ 10) operations, for which waking BLAS worker threads costs far more than
+    it saves (about 4× slower on 2 cores)."""
+    global _THREADPOOLS
+    if _THREADPOOLS is None:
+        from threadpoolctl import ThreadpoolController
+
+        _THREADPOOLS = ThreadpoolController()
+    return _THREADPOOLS.limit(limits=1, user_api="blas")
+
+
+def resolve_kernel(est: Any) -> Kernel:
+    """The kernel an estimator fits with, frozen (cloned) so later ``set_params`` calls do
+    not change a fitted model."""
+    return clone(make_kernel(est.kernel, est.gamma, est.bounds))
+
+
+def kernel_features(kernel: Kernel) -> Any:
+    """Number of input features a kernel fixes through its bounds (None if it does not)."""
+    return getattr(kernel, "n_features", None)
+
+
+class SnapshotMixin:
+    """``save_npz(path)`` / ``load_npz(path)``: the hyperparameters as one JSON string and the
+    learned state as plain arrays; loading uses ``allow_pickle=False``."""
+
+    #: learned attributes written to / read from a snapshot (subclasses extend)
+    _snapshot_attrs: Tuple[str, ...] = ()
+
+    def _snapshot_arrays(self) -> Dict[str, np.ndarray]:
+        out = {}
+        for name in self._snapshot_attrs:
+            value = getattr(self, name, None)
+            if value is not None:
+                out[name] = np.asarray(value, dtype=float if isinstance(value, float) else None)
+        return out
+
+    def _restore_arrays(self, arrays: Dict[str, np.ndarray]) -> None:
+        for name in self._snapshot_attrs:
+            if name in arrays:
+                a = arrays[name]
+                setattr(self, name, a.item() if a.ndim == 0 else a)
+
+    def save_npz(self, path: Any) -> None:
+        """Write the estimator to ``path`` (an ``.npz`` file)."""
+        params = to_builtin(self.get_params(deep=False))
+        arrays = self._snapshot_arrays()
+        np.savez(
+            path,
+            __class__=np.array(type(self).__name__),
+            __params__=np.array(json.dumps(params)),
+            __format__=np.array(SNAPSHOT_FORMAT),
+            **arrays,
+        )
+
+    @classmethod
+    def load_npz(cls, path: Any):
+        """Rebuild an estimator saved with :meth:`save_npz`."""
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        name = str(arrays.pop("__class__"))
+        if name != cls.__name__:
+            raise ValueError(f"{path} holds a {name} snapshot, not a {cls.__name__}")
+        params = json.loads(str(arrays.pop("__params__")))
+        arrays.pop("__format__", None)
+        if isinstance(params.get("kernel"), dict):
+            params["kernel"] = kernel_from_dict(params["kernel"])
+        est = cls(**params)
+        est._restore_arrays(arrays)
+        est._after_load()
+        return est
+
+    def _after_load(self) -> None:
+        if hasattr(self, "beta_"):
+            self.kernel_ = resolve_kernel(self)
+
+
+class BaseRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
+    """A fitted sparse Bayesian kernel regressor f(x) = Σ_j w_j k(x, x_j) (+ b).
+
+    Learned attributes used here (set by subclasses):
+    ``relevance_vectors_`` (k, d), ``coef_`` (k,), ``intercept_`` (float, 0.0 without a bias
+    basis), ``sigma_`` — the posterior covariance Σ of (coef_, intercept_), shape (k+1, k+1)
+    when ``bias=True`` (last row/column: the bias) and (k, k) otherwise — and ``beta_``.
+    """
+
+    _snapshot_attrs = (
+        "relevance_vectors_",
+        "coef_",
+        "alpha_",
+        "intercept_",
+        "intercept_alpha_",
+        "sigma_",
+        "beta_",
+        "n_iter_",
+        "log_marginal_likelihood_",
+        "scores_",
+        "n_features_in_",
+    )
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "beta_"):
+            raise NotFittedError(
+                f"This {type(self).__name__} instance is not fitted yet; call fit before predict."
+            )
+
+    def _features(self, X: np.ndarray) -> np.ndarray:
+        """φ(x) = [k(x, x_1), ..., k(x, x_k), 1 (bias)] for each row: shape (n, k [+1])."""
+        Phi = self.kernel_(X, self.relevance_vectors_) if len(self.relevance_vectors_) else np.zeros((len(X), 0))
+        if self.bias:
+            Phi = np.hstack([Phi, np.ones((len(X), 1))])
+        return Phi
+
+    def _weights(self) -> np.ndarray:
+        return np.append(self.coef_, self.intercept_) if self.bias else np.asarray(self.coef_, dtype=float)
+
+    def predict(self, X: Any, return_std: bool = False):
+        """Predictive mean f(x) = μᵀφ(x) (eq. 2.15) and, with ``return_std=True``, the
+        predictive std sqrt(1/β + φ(x)ᵀ Σ φ(x)) (eq. 2.16). X must be 2-D (n, d)."""
+        self._check_fitted()
+        X = check_X(X, n_features=getattr(self, "n_features_in_", None), estimator=self)
+        Phi = self._features(X)
+        mean = Phi @ self._weights()
+        if not return_std:
+            return mean
+        var = 1.0 / self.beta_ + np.maximum(np.einsum("ij,jk,ik->i", Phi, self.sigma_, Phi), 0.0)
+        return mean, np.sqrt(var)
+
+    def predict_gradient(self, X: Any) -> np.ndarray:
+        """∂f(x)/∂x of the predictive mean at each row of X, shape (n, d): the gradient used
+        by continuous action search (eq. 5.1; the action columns are the last dim(a))."""
+        self._check_fitted()
+        X = check_X(X, n_features=getattr(self, "n_features_in_", None), estimator=self)
+        G = np.zeros(X.shape)
+        if len(self.relevance_vectors_) == 0:
+            return G
+        for i, x in enumerate(X):
+            G[i] = self.coef_ @ self.kernel_.gradient(x, self.relevance_vectors_)
+        return G
+
+    @property
+    def n_relevance_vectors_(self) -> int:
+        """Number of kernel bases in the model (the bias is not counted)."""
+        self._check_fitted()
+        return int(len(self.relevance_vectors_))

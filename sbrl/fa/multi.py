@@ -1,0 +1,320 @@
+"""Multivariate (multi-output) RVM, moRVM (dissertation section 3.1.2).
+
+Following Thayanathan et al., the dissertation builds a K-output RVM as K single-output
+(bo)RVMs — each output has its own relevance vectors, α, μ and Σ — which may share one noise
+precision,
+
+    β_shared = K (N − Σγ) / Σ_k ‖t_k − Φ μ_k‖²,
+
+the average-error form of eq. 2.14. We implement it as the maximum-evidence β of the K
+models together, β = (Σ_k N_k − Σ_k Σ_i γ_ik) / Σ_k ‖t_k − Φ_k μ_k‖², which is the
+dissertation's formula with Σγ read as the per-output average (and, online, lets the
+outputs hold different numbers of stored samples N_k).
+
+Three ways to train:
+
+- ``fit(X, Y)``, Y (n, K): batch fast RVM per output, all samples candidates, β shared
+  (``share_beta=True``) — then each output keeps only its RVs, ready for ``partial_fit``.
+- ``partial_fit(X, Y)``: every output gets every sample, streamed as in
+  :class:`sbrl.fa.OnlineRVM` (fig-3.1c), with β shared.
+- ``partial_fit(X, y, output=k)``: only output k learns from the samples (moRVM-SARSA, where
+  a sample is a target for the action taken only) and re-estimates its **own** β from its own
+  data. Section 3.2 notes β_shared is a poor estimate under SARSA (the other outputs have no
+  new target), so under these updates the outputs' β drift apart; a later all-output
+  ``partial_fit`` starts the shared β from their geometric mean.
+"""
+
+from __future__ import annotations
+
+from typing import Any, List, Optional
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.exceptions import NotFittedError
+
+from ._base import SnapshotMixin, kernel_features, resolve_kernel, single_threaded_blas
+from ._validation import check_hyper, check_X, check_y, check_Y
+from .online import OnlineRVM
+from .rvm import (
+    _DOC_COMMON,
+    _DOC_SEQUENTIAL_STOP,
+    SequentialSparseBayes,
+    _check_beta_init,
+    beta_limits,
+    maximise_evidence,
+    normalise_columns,
+)
+
+__all__ = ["MultiOutputRVM"]
+
+
+class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
+    __doc__ = (
+        """Multi-output RVM (moRVM): one (bo)RVM per output, optionally sharing β.
+
+    Parameters
+    ----------
+    n_outputs : int or None, default=None
+        K. None: taken from the first Y given (needed before ``partial_fit(..., output=k)``
+        or ``predict`` without data).
+    buffer_size : int, default=0
+        l of each output's buffered online RVM (section 3.1.1).
+    share_beta : bool, default=True
+        One β for all outputs in ``fit(X, Y)`` and ``partial_fit(X, Y)`` (β_shared).
+        Updates of a single output (``output=k``) always re-estimate that output's own β."""
+        + _DOC_COMMON
+        + _DOC_SEQUENTIAL_STOP
+        + """    beta_init, fit_beta : as :class:`sbrl.fa.OnlineRVM`.
+
+    Attributes
+    ----------
+    estimators_ : list of K :class:`sbrl.fa.OnlineRVM`, one per output
+    relevance_vectors_ : list of K (k_k, d) arrays;  coef_ : list of K (k_k,) arrays
+    n_relevance_vectors_ : Σ_k k_k, the total number of RVs (fig-3.1c, fig-3.4 count these)
+    beta_ : (K,) each output's noise precision (all equal while β is shared)
+    """
+    )
+
+    def __init__(
+        self,
+        n_outputs: Optional[int] = None,
+        buffer_size: int = 0,
+        share_beta: bool = True,
+        kernel="rbf",
+        gamma: float = 1.0,
+        bounds=None,
+        bias: bool = False,
+        max_iter: int = 100,
+        tol: float = 1e-5,
+        beta_init: Optional[float] = None,
+        fit_beta: bool = True,
+    ):
+        self.n_outputs = n_outputs
+        self.buffer_size = buffer_size
+        self.share_beta = share_beta
+        self.kernel = kernel
+        self.gamma = gamma
+        self.bounds = bounds
+        self.bias = bias
+        self.max_iter = max_iter
+        self.tol = tol
+        self.beta_init = beta_init
+        self.fit_beta = fit_beta
+
+    # -- construction ------------------------------------------------------------------
+    def _member_params(self) -> dict:
+        p = self.get_params(deep=False)
+        p.pop("n_outputs")
+        p.pop("share_beta")
+        return p
+
+    def _prepare(self, n_outputs: Optional[int]) -> None:
+        check_hyper(self)
+        K = self.n_outputs
+        if K is not None and (isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 1):
+            raise ValueError(f"n_outputs must be a positive integer or None (got {K!r})")
+        if hasattr(self, "estimators_"):
+            if n_outputs is not None and n_outputs != len(self.estimators_):
+                raise ValueError(f"Y has {n_outputs} outputs but the model has {len(self.estimators_)}")
+            return
+        K = K if K is not None else n_outputs
+        if K is None:
+            raise ValueError("the number of outputs is unknown: set n_outputs or pass Y of shape (n, K)")
+        if n_outputs is not None and n_outputs != K:
+            raise ValueError(f"Y has {n_outputs} outputs but n_outputs={K}")
+        self.estimators_: List[OnlineRVM] = [OnlineRVM(**self._member_params()) for _ in range(K)]
+        self.n_outputs_ = K
+        self.kernel_ = resolve_kernel(self)
+
+    def _reset(self) -> None:
+        for name in ("estimators_", "n_outputs_", "kernel_", "n_iter_"):
+            self.__dict__.pop(name, None)
+
+    # -- training ----------------------------------------------------------------------
+    def fit(self, X: Any, Y: Any) -> "MultiOutputRVM":
+        """Batch fit: for each output the fast RVM over all samples (every input a
+        candidate), with one shared β if ``share_beta``. Y is (n, K)."""
+        check_hyper(self)
+        kern = resolve_kernel(self)
+        X = check_X(X, n_features=kernel_features(kern), estimator=self)
+        Y = check_Y(Y, X.shape[0], self.n_outputs)
+        self._reset()
+        self._prepare(Y.shape[1])
+        N, K = Y.shape
+        Phi = kern(X, X)
+        if self.bias:
+            Phi = np.hstack([Phi, np.ones((N, 1))])
+        with single_threaded_blas():
+            Phin, scale, usable = normalise_columns(Phi, copy=False)
+            betas = [_check_beta_init(self.beta_init, Y[:, k]) for k in range(K)]
+            if self.share_beta:
+                limits = beta_limits(Y.ravel())
+                b0 = float(np.clip(np.exp(np.mean(np.log(betas))), *limits))
+                states = [
+                    SequentialSparseBayes(Phin, Y[:, k], b0, beta_limits=limits, normalised=(scale, usable))
+                    for k in range(K)
+                ]
+                n_iter, _, _ = maximise_evidence(states, int(self.max_iter), float(self.tol), bool(self.fit_beta), record=False)
+                n_iters = [n_iter] * K
+            else:
+                states, n_iters = [], []
+                for k in range(K):
+                    lim = beta_limits(Y[:, k])
+                    st = SequentialSparseBayes(Phin, Y[:, k], betas[k], beta_limits=lim, normalised=(scale, usable))
+                    n_iter, _, _ = maximise_evidence([st], int(self.max_iter), float(self.tol), bool(self.fit_beta), record=False)
+                    states.append(st)
+                    n_iters.append(n_iter)
+            for k, (est, st) in enumerate(zip(self.estimators_, states)):
+                est._set_batch_solution(X, Y[:, k], st, n_iters[k])
+        self.n_features_in_ = X.shape[1]
+        self.n_iter_ = max(n_iters)
+        return self
+
+    def partial_fit(self, X: Any, Y: Any, output: Optional[int] = None, refresh_targets: bool = False) -> "MultiOutputRVM":
+        """Stream samples one at a time (see :class:`sbrl.fa.OnlineRVM`).
+
+        ``output=None``: Y is (n, K) and every output learns every sample (β shared if
+        ``share_beta``). ``output=k``: Y is y (n,), a target for output k only, which alone is
+        updated, with its own β. ``refresh_targets`` replaces the stored targets of the
+        updated outputs by their current predictions before each sample (Algorithm 1).
+        """
+        kern = resolve_kernel(self)
+        X = check_X(X, n_features=getattr(self, "n_features_in_", None) or kernel_features(kern), estimator=self)
+        if output is None:
+            Y = check_Y(Y, X.shape[0], getattr(self, "n_outputs_", None) or self.n_outputs)
+            self._prepare(Y.shape[1])
+            outputs = list(range(self.n_outputs_))
+        else:
+            self._prepare(None)
+            if isinstance(output, bool) or not isinstance(output, (int, np.integer)) or not 0 <= output < self.n_outputs_:
+                raise ValueError(f"output must be an integer in [0, {self.n_outputs_}) (got {output!r})")
+            y = check_y(Y, X.shape[0])
+            Y = np.zeros((X.shape[0], self.n_outputs_))
+            Y[:, output] = y
+            outputs = [int(output)]
+        self.n_features_in_ = X.shape[1]
+        shared = bool(self.share_beta) and len(outputs) > 1
+        ests = [self.estimators_[k] for k in outputs]
+        for est in ests:
+            est._prepare()
+        with single_threaded_blas():
+            for x_row, y_row in zip(X, Y):
+                if refresh_targets:
+                    for est in ests:
+                        est._refresh_targets()
+                states = [est._open(x_row, float(y_row[k])) for est, k in zip(ests, outputs)]
+                if shared:
+                    self._shared_run(states)
+                    n_iters = [self._last_shared_iter] * len(states)
+                else:
+                    n_iters = []
+                    for st in states:
+                        n_iter, _, _ = maximise_evidence(
+                            [st], int(self.max_iter), float(self.tol), bool(self.fit_beta), record=False, beta_schedule=False
+                        )
+                        n_iters.append(n_iter)
+                for est, st, n_iter in zip(ests, states, n_iters):
+                    est._close(st, n_iter)
+        self.n_iter_ = max(est.n_iter_ for est in ests)
+        return self
+
+    def _shared_run(self, states: List[SequentialSparseBayes]) -> None:
+        betas = np.array([st.beta for st in states])
+        limits = beta_limits(np.concatenate([st.t for st in states]))
+        b = float(np.clip(np.exp(np.mean(np.log(betas))), *limits))
+        for st in states:
+            if st.beta != b:
+                st.beta = b
+                st.refresh()
+        n_iter, _, _ = maximise_evidence(
+            states, int(self.max_iter), float(self.tol), bool(self.fit_beta), beta_limits=limits, record=False, beta_schedule=False
+        )
+        self._last_shared_iter = n_iter
+
+    # -- prediction --------------------------------------------------------------------
+    def _check_ready(self) -> None:
+        if not hasattr(self, "estimators_"):
+            if self.n_outputs is None:
+                raise NotFittedError("This MultiOutputRVM has no data and no n_outputs; fit it or set n_outputs.")
+            self._prepare(None)
+
+    def predict(self, X: Any, return_std: bool = False):
+        """Means (n, K) and, with ``return_std``, predictive stds (n, K) (eq. 3.1: output k
+        uses its own μ_k, Σ_k and β_k). Before any data: the prior (0, sqrt(1/β₀))."""
+        self._check_ready()
+        X = check_X(X, n_features=getattr(self, "n_features_in_", None) or kernel_features(self.kernel_), estimator=self)
+        outs = [est.predict(X, return_std=return_std) for est in self.estimators_]
+        if not return_std:
+            return np.column_stack(outs)
+        return np.column_stack([m for m, _ in outs]), np.column_stack([s for _, s in outs])
+
+    def predict_gradient(self, X: Any) -> np.ndarray:
+        """∂f_k(x)/∂x for every row and output: shape (n, K, d)."""
+        self._check_ready()
+        return np.stack([est.predict_gradient(X) for est in self.estimators_], axis=1)
+
+    @property
+    def relevance_vectors_(self) -> List[np.ndarray]:
+        d = getattr(self, "n_features_in_", None) or 0
+        return [
+            est.relevance_vectors_ if hasattr(est, "beta_") else np.zeros((0, d)) for est in self._members()
+        ]
+
+    @property
+    def coef_(self) -> List[np.ndarray]:
+        return [est.coef_ if hasattr(est, "beta_") else np.zeros(0) for est in self._members()]
+
+    @property
+    def alpha_(self) -> List[np.ndarray]:
+        return [est.alpha_ if hasattr(est, "beta_") else np.zeros(0) for est in self._members()]
+
+    @property
+    def sigma_(self) -> List[np.ndarray]:
+        return [est.sigma_ if hasattr(est, "beta_") else np.zeros((int(self.bias),) * 2) for est in self._members()]
+
+    @property
+    def intercept_(self) -> np.ndarray:
+        return np.array([est.intercept_ if hasattr(est, "beta_") else 0.0 for est in self._members()])
+
+    @property
+    def beta_(self) -> np.ndarray:
+        return np.array([est.beta_ if hasattr(est, "beta_") else est._prior_beta() for est in self._members()])
+
+    @property
+    def n_relevance_vectors_(self) -> int:
+        return int(sum(len(rv) for rv in self.relevance_vectors_))
+
+    def _members(self) -> List[OnlineRVM]:
+        if not hasattr(self, "estimators_"):
+            raise NotFittedError("This MultiOutputRVM instance is not fitted yet.")
+        return self.estimators_
+
+    # -- snapshots ---------------------------------------------------------------------
+    def _snapshot_arrays(self) -> dict:
+        out = {}
+        if hasattr(self, "estimators_"):
+            out["n_outputs_"] = np.asarray(self.n_outputs_)
+            if hasattr(self, "n_features_in_"):
+                out["n_features_in_"] = np.asarray(self.n_features_in_)
+            for k, est in enumerate(self.estimators_):
+                for name, a in est._snapshot_arrays().items():
+                    out[f"out{k}.{name}"] = a
+        return out
+
+    def _restore_arrays(self, arrays: dict) -> None:
+        if "n_outputs_" not in arrays:
+            return
+        K = int(arrays["n_outputs_"])
+        self.estimators_ = [OnlineRVM(**self._member_params()) for _ in range(K)]
+        self.n_outputs_ = K
+        if "n_features_in_" in arrays:
+            self.n_features_in_ = int(arrays["n_features_in_"])
+        for k, est in enumerate(self.estimators_):
+            prefix = f"out{k}."
+            est._restore_arrays({n[len(prefix):]: a for n, a in arrays.items() if n.startswith(prefix)})
+            est._after_load()
+
+    def _after_load(self) -> None:
+        if hasattr(self, "estimators_"):
+            self.kernel_ = resolve_kernel(self)
+

@@ -1,0 +1,251 @@
+"""sbrl.fa.OnlineRVM (oRVM, boRVM) and MultiOutputRVM (moRVM): section 3.1."""
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+
+from sbrl.fa import RVM, MultiOutputRVM, OnlineRVM, load_npz
+from sbrl.kernels import RBFKernel
+
+GAMMA = 0.1
+X_TEST = np.linspace(-10, 10, 500)[:, None]
+SINC = np.sinc(X_TEST[:, 0] / np.pi)
+COS = np.cos(X_TEST[:, 0]) * np.exp(-X_TEST[:, 0] ** 2 / 50)
+
+
+def sorted_sinc(seed=0, n=100):
+    """fig-3.1's data: Tipping's sinc fed left to right."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(-10, 10, n)[:, None]
+    return x, np.sinc(x[:, 0] / np.pi) + 0.1 * rng.standard_normal(n)
+
+
+def rms(pred, truth=SINC):
+    return float(np.sqrt(np.mean((pred - truth) ** 2)))
+
+
+def stream(model, X, y):
+    for i in range(len(X)):
+        model.partial_fit(X[i : i + 1], y[i : i + 1])
+    return model
+
+
+def test_buffer_makes_the_sorted_sinc_fit_more_accurate():
+    """C-3.1-buffer-accuracy: boRVM (l = 25) ends more accurate than oRVM (l = 0)."""
+    e0, e25 = [], []
+    for seed in range(3):
+        X, y = sorted_sinc(seed)
+        e0.append(rms(stream(OnlineRVM(buffer_size=0, gamma=GAMMA), X, y).predict(X_TEST)))
+        e25.append(rms(stream(OnlineRVM(buffer_size=25, gamma=GAMMA), X, y).predict(X_TEST)))
+    assert all(b < a for a, b in zip(e0, e25)), (e0, e25)
+    assert np.mean(e25) < 0.1
+
+
+def test_memory_stays_bounded_while_10000_samples_stream_in():
+    rng = np.random.default_rng(0)
+    n, l = 10_000, 10
+    X = rng.uniform(-10, 10, size=(n, 1))
+    y = np.sinc(X[:, 0] / np.pi) + 0.1 * rng.standard_normal(n)
+    # a loose tol keeps the test fast; memory does not depend on it
+    m = OnlineRVM(buffer_size=l, gamma=GAMMA, tol=1e-2, max_iter=10)
+    largest = 0
+    for i in range(n):
+        m.partial_fit(X[i : i + 1], y[i : i + 1])
+        n_rv, n_stored = len(m.relevance_vectors_), len(m.stored_X_)
+        assert m.gram_.shape == (n_stored, n_stored)
+        assert n_stored <= n_rv + l and len(m.buffer_) <= l
+        largest = max(largest, n_stored)
+    assert m.n_samples_seen_ == n
+    assert largest <= 40  # RVs + buffer, never the 10,000 samples
+    np.testing.assert_allclose(m.gram_, RBFKernel(GAMMA)(m.stored_X_), rtol=1e-12)
+    assert rms(m.predict(X_TEST)) < 0.15
+    assert 0.07 < m.beta_ ** -0.5 < 0.13  # β from every sample seen: close to the noise 0.1
+
+
+def test_orvm_keeps_only_relevance_vectors():
+    X, y = sorted_sinc(1)
+    m = OnlineRVM(gamma=GAMMA)
+    for i in range(len(X)):
+        m.partial_fit(X[i : i + 1], y[i : i + 1])
+        assert len(m.buffer_) == 0
+        np.testing.assert_array_equal(m.stored_X_, m.relevance_vectors_)
+        assert np.all(np.isfinite(m.stored_alpha_))
+    assert 0 < len(m.relevance_vectors_) < 20
+
+
+def test_incremental_and_decremental_steps_keep_the_gram_matrix_exact():
+    X, y = sorted_sinc(2)
+    m = OnlineRVM(buffer_size=5, gamma=GAMMA)
+    for i in range(len(X)):
+        m.partial_fit(X[i : i + 1], y[i : i + 1])
+        np.testing.assert_allclose(m.gram_, RBFKernel(GAMMA)(m.stored_X_), rtol=1e-12)
+        rv = np.isfinite(m.stored_alpha_)
+        np.testing.assert_array_equal(m.stored_X_[rv], m.relevance_vectors_)
+        np.testing.assert_array_equal(m.stored_X_[~rv], m.buffer_)
+
+
+def test_full_buffer_drops_the_candidate_closest_to_the_rvs():
+    """Section 3.1.1: when the buffer is over-full, the candidates with the largest kernel
+    value to their nearest RV go first."""
+    m = OnlineRVM(buffer_size=2, gamma=1.0)
+    m.gram_ = RBFKernel(1.0)(np.array([[0.0], [0.1], [3.0], [1.0], [5.0], [0.5]]))
+    rv = np.array([True, False, False, False, True, False])  # RVs at 0 and 5
+    keep = m._select_buffer(rv)
+    # candidates 0.1, 3.0, 1.0, 0.5: nearest-RV kernel values e^-0.01, e^-4, e^-1, e^-0.25
+    assert keep.tolist() == [True, False, True, True, True, False]
+    m.buffer_size = 0
+    assert m._select_buffer(rv).tolist() == rv.tolist()
+
+
+def test_empty_model_predicts_the_prior():
+    m = OnlineRVM(beta_init=4.0)
+    mean, std = m.predict(np.zeros((3, 2)), return_std=True)
+    np.testing.assert_array_equal(mean, 0.0)
+    np.testing.assert_allclose(std, 0.5)
+    np.testing.assert_array_equal(m.predict_gradient(np.ones((2, 2))), 0.0)
+    assert OnlineRVM().predict(np.zeros((1, 1)), return_std=True)[1][0] == 1.0
+    with pytest.raises(ValueError, match="features"):
+        OnlineRVM(bounds=([0.0, 0.0], [1.0, 1.0])).predict(np.zeros((1, 3)))
+
+
+def test_refresh_targets_replaces_stored_targets_by_predictions():
+    """Algorithm 1: t_RV = Q(X_RV) before each update."""
+    X, y = sorted_sinc(3, n=40)
+    m = stream(OnlineRVM(buffer_size=5, gamma=GAMMA), X[:30], y[:30])
+    before_X, before_pred = m.stored_X_.copy(), m.predict(m.stored_X_)
+    m.partial_fit(X[30:31], y[30:31] + 5.0, refresh_targets=True)
+    for x, p in zip(before_X, before_pred):
+        hit = np.flatnonzero(np.all(m.stored_X_ == x, axis=1))
+        if hit.size:
+            assert m.stored_t_[hit[0]] == pytest.approx(p, rel=1e-12)
+    unrefreshed = stream(OnlineRVM(buffer_size=5, gamma=GAMMA), X[:30], y[:30])
+    unrefreshed.partial_fit(X[30:31], y[30:31] + 5.0)
+    assert not np.allclose(m.predict(X_TEST), unrefreshed.predict(X_TEST))
+
+
+def test_fit_is_reset_then_stream():
+    X, y = sorted_sinc(4)
+    a = OnlineRVM(buffer_size=3, gamma=GAMMA).fit(X, y)
+    b = stream(OnlineRVM(buffer_size=3, gamma=GAMMA), X, y)
+    c = a.fit(X, y)  # refitting forgets the first stream
+    for other in (b, c):
+        np.testing.assert_array_equal(a.predict(X_TEST), other.predict(X_TEST))
+        assert other.n_samples_seen_ == len(X)
+    np.testing.assert_array_equal(a.partial_fit(X[:5], y[:5]).n_samples_seen_, len(X) + 5)
+
+
+def test_snapshot_mid_stream_resumes_identically(tmp_path):
+    X, y = sorted_sinc(5)
+    m = stream(OnlineRVM(buffer_size=4, gamma=GAMMA, bias=True), X[:60], y[:60])
+    m.save_npz(tmp_path / "o.npz")
+    back = load_npz(tmp_path / "o.npz")
+    assert isinstance(back, OnlineRVM) and back.n_samples_seen_ == 60
+    stream(m, X[60:], y[60:])
+    stream(back, X[60:], y[60:])
+    np.testing.assert_array_equal(m.predict(X_TEST, return_std=True)[1], back.predict(X_TEST, return_std=True)[1])
+    empty = OnlineRVM()
+    empty.save_npz(tmp_path / "e.npz")
+    assert load_npz(tmp_path / "e.npz").predict(np.zeros((1, 1)))[0] == 0.0
+
+
+def test_online_validation():
+    m = stream(OnlineRVM(gamma=GAMMA), *sorted_sinc(n=10))
+    with pytest.raises(ValueError, match="X has 2 features, but OnlineRVM is expecting 1"):
+        m.partial_fit(np.zeros((1, 2)), np.zeros(1))
+    with pytest.raises(ValueError, match="y contains NaN or inf"):
+        m.partial_fit(np.zeros((1, 1)), np.array([np.nan]))
+    with pytest.raises(ValueError, match="buffer_size"):
+        OnlineRVM(buffer_size=-1).partial_fit(np.zeros((1, 1)), np.zeros(1))
+    assert clone(m).get_params() == m.get_params()
+
+
+# ---------------------------------------------------------------------------------------
+# MultiOutputRVM (moRVM, section 3.1.2)
+# ---------------------------------------------------------------------------------------
+def two_curves(seed=0, n=100):
+    rng = np.random.default_rng(seed)
+    x = np.linspace(-10, 10, n)[:, None]
+    clean = np.column_stack([np.sinc(x[:, 0] / np.pi), np.cos(x[:, 0]) * np.exp(-x[:, 0] ** 2 / 50)])
+    return x, clean + 0.1 * rng.standard_normal(clean.shape)
+
+
+def test_batch_fit_shares_beta_at_its_fixed_point():
+    """β_shared = (K·N − Σγ) / Σ_k ‖t_k − Φμ_k‖² at convergence (eq. 2.14 pooled)."""
+    X, Y = two_curves()
+    m = MultiOutputRVM(gamma=GAMMA, max_iter=1000).fit(X, Y)
+    assert m.beta_[0] == m.beta_[1]
+    g = rss = 0.0
+    for k, est in enumerate(m.estimators_):
+        Phi = RBFKernel(GAMMA)(X, est.relevance_vectors_)
+        g += np.sum(1 - est.alpha_ * np.diag(est.sigma_))
+        rss += np.sum((Y[:, k] - Phi @ est.coef_) ** 2)
+    assert m.beta_[0] == pytest.approx((2 * len(X) - g) / rss, rel=1e-4)
+    mean, std = m.predict(X_TEST, return_std=True)
+    assert mean.shape == std.shape == (500, 2)
+    assert rms(mean[:, 0]) < 0.06 and rms(mean[:, 1], COS) < 0.06
+    assert m.n_relevance_vectors_ == sum(len(rv) for rv in m.relevance_vectors_)
+
+
+def test_one_output_is_the_rvm():
+    X, Y = two_curves(1)
+    m = MultiOutputRVM(gamma=GAMMA).fit(X, Y[:, :1])
+    r = RVM(gamma=GAMMA).fit(X, Y[:, 0])
+    np.testing.assert_array_equal(m.predict(X_TEST)[:, 0], r.predict(X_TEST))
+    np.testing.assert_array_equal(m.relevance_vectors_[0], r.relevance_vectors_)
+
+
+def test_online_two_outputs_share_beta():
+    """fig-3.1c: a 2-D output streamed one sample at a time with β_shared."""
+    X, Y = two_curves(2)
+    m = MultiOutputRVM(buffer_size=25, gamma=GAMMA)
+    for i in range(len(X)):
+        m.partial_fit(X[i : i + 1], Y[i : i + 1])
+        assert m.beta_[0] == m.beta_[1]
+    pred = m.predict(X_TEST)
+    assert rms(pred[:, 0]) < 0.12 and rms(pred[:, 1], COS) < 0.12
+    assert m.n_relevance_vectors_ > max(len(rv) for rv in m.relevance_vectors_)
+
+
+def test_single_output_updates_touch_only_that_output():
+    """moRVM-SARSA: a sample is a target for one action; that output alone learns, with its
+    own β."""
+    X, Y = two_curves(3)
+    m = MultiOutputRVM(n_outputs=2, buffer_size=10, gamma=GAMMA)
+    np.testing.assert_array_equal(m.predict(X[:3]), np.zeros((3, 2)))  # the prior before data
+    for i in range(0, 60):
+        m.partial_fit(X[i : i + 1], Y[i : i + 1, i % 2], output=i % 2)
+    snap = [est.predict(X_TEST) for est in m.estimators_]
+    m.partial_fit(X[60:61], Y[60:61, 1] + 3.0, output=1)
+    np.testing.assert_array_equal(m.estimators_[0].predict(X_TEST), snap[0])
+    assert not np.allclose(m.estimators_[1].predict(X_TEST), snap[1])
+    assert m.beta_[0] != m.beta_[1]
+    assert m.estimators_[0].n_samples_seen_ == 30 and m.estimators_[1].n_samples_seen_ == 31
+    with pytest.raises(ValueError, match="output"):
+        m.partial_fit(X[:1], Y[:1, 0], output=2)
+
+
+def test_batch_fit_then_stream_and_snapshot(tmp_path):
+    X, Y = two_curves(4)
+    m = MultiOutputRVM(gamma=GAMMA, buffer_size=3).fit(X[::2], Y[::2])
+    for est in m.estimators_:
+        np.testing.assert_array_equal(est.stored_X_, est.relevance_vectors_)
+    m.save_npz(tmp_path / "m.npz")
+    back = MultiOutputRVM.load_npz(tmp_path / "m.npz")
+    np.testing.assert_array_equal(back.predict(X_TEST), m.predict(X_TEST))
+    for i in range(1, len(X), 2):
+        m.partial_fit(X[i : i + 1], Y[i : i + 1])
+        back.partial_fit(X[i : i + 1], Y[i : i + 1])
+    np.testing.assert_array_equal(back.predict(X_TEST), m.predict(X_TEST))
+    assert np.all(m.predict_gradient(X[:4]).shape == np.array([4, 2, 1]))
+
+
+def test_multi_output_validation():
+    X, Y = two_curves(5, n=20)
+    with pytest.raises(ValueError, match="Y must be 2-D"):
+        MultiOutputRVM().fit(X, Y[:, 0])
+    with pytest.raises(ValueError, match="Y has 2 outputs but the model has 3"):
+        MultiOutputRVM(n_outputs=3).fit(X, Y)
+    with pytest.raises(ValueError, match="n_outputs"):
+        MultiOutputRVM().partial_fit(X, Y[:, 0], output=0)
+    with pytest.raises(ValueError, match="Y contains NaN or inf"):
+        MultiOutputRVM().fit(X, np.where(Y > 0.5, np.nan, Y))

@@ -1,0 +1,426 @@
+"""sbrl.fa.RVM and FixedBasisRVM: closed forms, the sequential algorithm's invariants,
+accuracy on Tipping's sinc, robustness, validation, sklearn conventions, snapshots."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+from scipy.stats import multivariate_normal
+from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
+
+from sbrl.fa import RVM, FixedBasisRVM, MultiOutputRVM, OnlineRVM, load_npz, save_npz
+from sbrl.fa import rvm as core
+from sbrl.kernels import ProductKernel, RBFKernel
+
+GAMMA = 0.1  # on raw x in [-10, 10]: the width Tipping's sinc needs
+
+
+def sinc_data(seed=0, n=100, noise=0.1):
+    rng = np.random.default_rng(seed)
+    x = np.linspace(-10, 10, n)[:, None]
+    return x, np.sinc(x[:, 0] / np.pi) + noise * rng.standard_normal(n)
+
+
+X_TEST = np.linspace(-10, 10, 1000)[:, None]
+F_TEST = np.sinc(X_TEST[:, 0] / np.pi)
+
+
+def rms(model, X=X_TEST, f=F_TEST):
+    return float(np.sqrt(np.mean((model.predict(X) - f) ** 2)))
+
+
+def design(model, X):
+    """φ(x) of a fitted single-output model, built from its public attributes only."""
+    Phi = model.kernel_(X, model.relevance_vectors_)
+    return np.hstack([Phi, np.ones((len(X), 1))]) if model.bias else Phi
+
+
+@pytest.fixture(scope="module")
+def sinc_fit():
+    X, y = sinc_data()
+    return X, y, RVM(gamma=GAMMA).fit(X, y)
+
+
+# ---------------------------------------------------------------------------------------
+# closed forms
+# ---------------------------------------------------------------------------------------
+def test_posterior_is_the_closed_form_of_eq_2_11_and_the_evidence_of_eq_2_12():
+    rng = np.random.default_rng(1)
+    Phi, t = rng.normal(size=(20, 4)), rng.normal(size=20)
+    alpha, beta = rng.uniform(0.1, 3.0, size=4), 2.5
+    post = core.posterior(Phi, t, alpha, beta)
+    Sigma = np.linalg.inv(beta * Phi.T @ Phi + np.diag(alpha))
+    np.testing.assert_allclose(post.sigma, Sigma, rtol=1e-10)
+    np.testing.assert_allclose(post.mu, beta * Sigma @ Phi.T @ t, rtol=1e-10)
+    C = np.eye(20) / beta + Phi @ np.diag(1 / alpha) @ Phi.T  # eq. 2.12
+    assert post.log_evidence == pytest.approx(multivariate_normal(np.zeros(20), C).logpdf(t), rel=1e-10)
+    assert post.gamma_sum == pytest.approx(np.sum(1 - alpha * np.diag(Sigma)), rel=1e-10)
+    empty = core.posterior(np.zeros((20, 0)), t, np.zeros(0), beta)
+    assert empty.log_evidence == pytest.approx(multivariate_normal(np.zeros(20), np.eye(20) / beta).logpdf(t))
+
+
+@pytest.mark.parametrize("bias", [False, True])
+def test_fitted_state_satisfies_eq_2_11_for_its_alpha_and_beta(bias):
+    """Given the learned α and β, μ and Σ are exactly the closed form on the training data,
+    and log_marginal_likelihood_ is the Gaussian evidence of eq. 2.12 (α in raw units)."""
+    X, y = sinc_data(seed=3)
+    m = RVM(gamma=GAMMA, bias=bias).fit(X, y)
+    Phi = design(m, X)
+    alpha = np.append(m.alpha_, m.intercept_alpha_) if bias else m.alpha_
+    on = np.isfinite(alpha)
+    Phi, alpha = Phi[:, on], alpha[on]
+    Sigma = np.linalg.inv(m.beta_ * Phi.T @ Phi + np.diag(alpha))
+    np.testing.assert_allclose(m.sigma_[np.ix_(on, on)], Sigma, rtol=1e-7, atol=1e-12)
+    np.testing.assert_allclose(np.append(m.coef_, m.intercept_)[on] if bias else m.coef_,
+                               m.beta_ * Sigma @ Phi.T @ y, rtol=1e-7, atol=1e-10)
+    C = np.eye(len(y)) / m.beta_ + Phi @ np.diag(1 / alpha) @ Phi.T
+    assert m.log_marginal_likelihood_ == pytest.approx(multivariate_normal(np.zeros(len(y)), C).logpdf(y), rel=1e-8)
+
+
+def test_predict_std_is_eq_2_16_at_random_points(sinc_fit):
+    _, _, m = sinc_fit
+    Xq = np.random.default_rng(2).uniform(-12, 12, size=(25, 1))
+    mean, std = m.predict(Xq, return_std=True)
+    Phi = np.exp(-GAMMA * (Xq - m.relevance_vectors_[:, 0][None, :]) ** 2)
+    np.testing.assert_allclose(mean, Phi @ m.coef_, rtol=1e-12)
+    np.testing.assert_allclose(std, np.sqrt(1 / m.beta_ + np.einsum("ij,jk,ik->i", Phi, m.sigma_, Phi)), rtol=1e-12)
+    np.testing.assert_array_equal(m.predict(Xq), mean)
+
+
+def test_rank_one_updates_and_delta_L_are_exact():
+    """Each action's ΔL (add / re-estimate / delete formulas) equals the change of the exact
+    evidence, and the rank-one Σ, μ, S, Q equal a full Cholesky recomputation."""
+    X, y = sinc_data(seed=1, n=80)
+    st = core.SequentialSparseBayes(RBFKernel(GAMMA)(X), y, core.initial_beta(y), beta_limits=core.beta_limits(y))
+    kinds = set()
+    for it in range(60):
+        act = st.best_action()
+        if act is None:
+            break
+        L0 = st.posterior().log_evidence
+        st.apply(act)
+        kinds.add(act.kind)
+        assert st.posterior().log_evidence - L0 == pytest.approx(act.gain, rel=1e-8, abs=1e-9)
+        S, Q, mu, sigma = st.S.copy(), st.Q.copy(), st.mu.copy(), st.sigma.copy()
+        st.refresh()
+        np.testing.assert_allclose(S / st.beta, st.S / st.beta, atol=1e-9)
+        np.testing.assert_allclose(Q / st.beta, st.Q / st.beta, atol=1e-9)
+        np.testing.assert_allclose(mu, st.mu, atol=1e-9)
+        np.testing.assert_allclose(sigma, st.sigma, atol=1e-9)
+        if it % 10 == 0:
+            core.pooled_beta_update([st], st.beta_limits)
+    assert kinds == {"add", "reestimate", "delete"}
+
+
+def test_first_iteration_is_the_papers_initialisation():
+    """Starting empty, the first add is the candidate with the largest normalised |φᵀt|."""
+    X, y = sinc_data(seed=4)
+    m = RVM(gamma=GAMMA, max_iter=1, fit_beta=False).fit(X, y)
+    K = RBFKernel(GAMMA)(X)
+    assert m.relevance_indices_.tolist() == [int(np.argmax(np.abs(K.T @ y) / np.linalg.norm(K, axis=0)))]
+    beta = core.initial_beta(y)
+    phi = K[:, m.relevance_indices_[0]]
+    # α = ‖φ‖² / ((φᵀt)²/‖φ‖² − 1/β), the single-basis optimum
+    assert m.alpha_[0] == pytest.approx(phi @ phi / ((phi @ y) ** 2 / (phi @ phi) - 1 / beta), rel=1e-10)
+
+
+@pytest.mark.parametrize("bias", [False, True])
+@pytest.mark.parametrize("seed", [0, 5])
+def test_evidence_never_decreases(seed, bias):
+    X, y = sinc_data(seed=seed)
+    m = RVM(gamma=GAMMA, bias=bias, max_iter=300).fit(X, y)
+    steps = np.diff(m.scores_)
+    assert len(m.scores_) == m.n_iter_ + 1
+    assert steps.min() >= -1e-9 * abs(m.scores_[-1]), steps.min()
+    assert m.scores_[-1] == pytest.approx(m.log_marginal_likelihood_, rel=1e-10)
+    assert m.n_iter_ < 300  # converged: no action raised L by more than tol
+
+
+def test_sinc_accuracy_and_sparsity_match_tippings_rvm():
+    """Tipping (2001): 100 points, noise 0.1 → RVM RMS ≈ 0.033 with 6.7 RVs on average.
+    Defaults of the dissertation (max_iter=100, tol=1e-5), 10 noise draws."""
+    errs, n_rv = [], []
+    for seed in range(10):
+        X, y = sinc_data(seed)
+        m = RVM(gamma=GAMMA).fit(X, y)
+        errs.append(rms(m))
+        n_rv.append(len(m.relevance_vectors_))
+    assert np.mean(errs) < 0.04 and max(errs) < 0.06, errs
+    assert np.mean(n_rv) < 10 and max(n_rv) < 15, n_rv
+    assert 0.08 < RVM(gamma=GAMMA).fit(*sinc_data(0)).beta_ ** -0.5 < 0.12  # the noise std, 0.1
+
+
+def test_bounds_normalisation_is_a_rescaled_gamma():
+    """On [-10, 10], normalising to [0, 1] multiplies distances by 1/20: γ_norm = 400 γ."""
+    X, y = sinc_data(seed=2)
+    a = RVM(gamma=GAMMA).fit(X, y)
+    b = RVM(gamma=400 * GAMMA, bounds=([-10.0], [10.0])).fit(X, y)
+    np.testing.assert_allclose(a.predict(X_TEST), b.predict(X_TEST), atol=1e-8)
+
+
+def test_fit_is_deterministic(sinc_fit):
+    X, y, m = sinc_fit
+    m2 = RVM(gamma=GAMMA).fit(X, y)
+    for name in ("relevance_vectors_", "coef_", "alpha_", "sigma_", "scores_"):
+        np.testing.assert_array_equal(getattr(m, name), getattr(m2, name))
+    assert m.beta_ == m2.beta_
+
+
+def test_initial_basis_is_the_transfer_step(sinc_fit):
+    X, y, first = sinc_fit
+    Xb, tb = first.relevance_vectors_, first.predict(first.relevance_vectors_)
+    X2, y2 = sinc_data(seed=9)
+    # max_iter=0: the model is exactly the transferred bases, appended after the data
+    m0 = RVM(gamma=GAMMA, max_iter=0).fit(X2, y2, initial_basis=Xb, initial_targets=tb)
+    np.testing.assert_array_equal(m0.relevance_vectors_, Xb)
+    np.testing.assert_array_equal(m0.relevance_indices_, np.arange(len(y2), len(y2) + len(Xb)))
+    m = RVM(gamma=GAMMA).fit(X2, y2, initial_basis=Xb, initial_targets=tb)
+    assert np.all(np.diff(m.scores_) >= -1e-9 * abs(m.scores_[-1]))
+    assert rms(m) < 0.06
+    with pytest.raises(ValueError, match="initial_targets"):
+        RVM().fit(X2, y2, initial_basis=Xb)
+    with pytest.raises(ValueError, match="initial_targets"):
+        RVM().fit(X2, y2, initial_basis=Xb, initial_targets=tb[:-1])
+    with pytest.raises(ValueError, match="initial_basis"):
+        RVM().fit(X2, y2, initial_basis=np.zeros((2, 3)), initial_targets=np.zeros(2))
+
+
+def test_kernel_instance_is_used_and_gamma_ignored():
+    X, y = sinc_data(seed=6)
+    a = RVM(kernel=RBFKernel(GAMMA), gamma=123.0, bounds=([5.0], [6.0])).fit(X, y)
+    b = RVM(gamma=GAMMA).fit(X, y)
+    np.testing.assert_array_equal(a.predict(X_TEST), b.predict(X_TEST))
+
+
+def test_product_kernel_on_state_action_inputs():
+    rng = np.random.default_rng(7)
+    X = np.column_stack([rng.uniform(-1, 1, 200), rng.integers(0, 3, 200)])
+    y = np.sin(3 * X[:, 0]) * (X[:, 1] - 1) + 0.05 * rng.standard_normal(200)
+    kern = ProductKernel([RBFKernel(10.0, bounds=([-1.0], [1.0])), RBFKernel(10.0)], dims=[[0], [1]])
+    m = RVM(kernel=kern).fit(X, y)
+    truth = np.sin(3 * X[:, 0]) * (X[:, 1] - 1)
+    assert np.sqrt(np.mean((m.predict(X) - truth) ** 2)) < 0.05
+    assert len(m.relevance_vectors_) < 20
+
+
+def test_predict_gradient_matches_finite_differences(sinc_fit):
+    _, _, m = sinc_fit
+    x = np.array([[-3.3], [0.4], [7.0]])
+    h = 1e-6
+    fd = (m.predict(x + h) - m.predict(x - h)) / (2 * h)
+    np.testing.assert_allclose(m.predict_gradient(x)[:, 0], fd, rtol=1e-5, atol=1e-8)
+
+
+# ---------------------------------------------------------------------------------------
+# FixedBasisRVM (fRVM, section 6.2.1)
+# ---------------------------------------------------------------------------------------
+def test_fixed_basis_rvm_reproduces_a_converged_rvm():
+    X, y = sinc_data(seed=0)
+    rvm = RVM(gamma=GAMMA, max_iter=1000).fit(X, y)
+    frvm = FixedBasisRVM(basis=rvm.relevance_vectors_, gamma=GAMMA, max_iter=200).fit(X, y)
+    np.testing.assert_array_equal(frvm.relevance_vectors_, rvm.relevance_vectors_)
+    assert np.max(np.abs(frvm.predict(X_TEST) - rvm.predict(X_TEST))) < 1e-3
+    assert frvm.beta_ == pytest.approx(rvm.beta_, rel=1e-3)
+    np.testing.assert_allclose(frvm.alpha_, rvm.alpha_, rtol=0.05)
+
+
+def test_fixed_basis_switches_off_useless_bases_but_keeps_them():
+    X, y = sinc_data(seed=1)
+    basis = np.array([[-5.0], [0.0], [5.0], [0.05], [400.0]])  # 400 is far from all data
+    m = FixedBasisRVM(basis=basis, gamma=GAMMA, max_iter=300).fit(X, y)
+    np.testing.assert_array_equal(m.relevance_vectors_, basis)
+    assert m.coef_.shape == (5,) and m.alpha_.shape == (5,) and m.sigma_.shape == (5, 5)
+    assert not m.active_[4] and m.coef_[4] == 0.0 and np.isinf(m.alpha_[4])
+    assert np.all(m.sigma_[4] == 0.0)
+    assert np.all(np.isfinite(m.predict(X_TEST)))
+
+
+def test_fixed_basis_evidence_is_eq_2_12():
+    X, y = sinc_data(seed=2)
+    basis = np.linspace(-9, 9, 7)[:, None]  # "manually setting the seven fixed RVs" (fig 6.2)
+    m = FixedBasisRVM(basis=basis, gamma=GAMMA).fit(X, y)
+    on = m.active_
+    Phi = RBFKernel(GAMMA)(X, basis)[:, on]
+    C = np.eye(len(y)) / m.beta_ + Phi @ np.diag(1 / m.alpha_[on]) @ Phi.T
+    assert m.log_marginal_likelihood_ == pytest.approx(multivariate_normal(np.zeros(len(y)), C).logpdf(y), rel=1e-8)
+    assert rms(m) < 0.1
+
+
+def test_fixed_basis_requires_a_basis():
+    X, y = sinc_data()
+    with pytest.raises(ValueError, match="basis"):
+        FixedBasisRVM().fit(X, y)
+    with pytest.raises(ValueError, match="basis"):
+        FixedBasisRVM(basis=np.zeros((3, 2))).fit(X, y)
+
+
+# ---------------------------------------------------------------------------------------
+# robustness: degenerate data fit gracefully
+# ---------------------------------------------------------------------------------------
+def _degenerate_cases():
+    x = np.linspace(-10, 10, 40)[:, None]
+    rng = np.random.default_rng(0)
+    y = np.sinc(x[:, 0] / np.pi) + 0.1 * rng.standard_normal(40)
+    return {
+        "duplicates": (np.repeat(x, 3, axis=0), np.repeat(y, 3), GAMMA),
+        "all_inputs_equal": (np.zeros((15, 2)), rng.standard_normal(15), GAMMA),
+        "constant_target": (x, np.full(40, 2.5), GAMMA),
+        "zero_target": (x, np.zeros(40), GAMMA),
+        "one_sample": (x[:1], y[:1], GAMMA),
+        "two_samples": (x[:2], y[:2], GAMMA),
+        "huge_gamma": (x, y, 1e8),
+        "tiny_gamma": (x, y, 1e-12),
+        "tiny_targets": (x, 1e-9 * y, GAMMA),
+        "huge_targets": (x, 1e9 * y, GAMMA),
+    }
+
+
+def _estimators(X, gamma, bias):
+    return [
+        RVM(gamma=gamma, bias=bias),
+        FixedBasisRVM(basis=X[:: max(1, len(X) // 7)], gamma=gamma, bias=bias),
+        OnlineRVM(buffer_size=4, gamma=gamma, bias=bias, tol=1e-3),
+    ]
+
+
+@pytest.mark.parametrize("case", sorted(_degenerate_cases()))
+@pytest.mark.parametrize("bias", [False, True])
+def test_degenerate_data_fit_without_errors_or_nan(case, bias):
+    X, y, gamma = _degenerate_cases()[case]
+    Xq = np.vstack([X[:5], X[:5] + 0.37, [[50.0] * X.shape[1]]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning (overflow, invalid value, ...)
+        for est in _estimators(X, gamma, bias):
+            est.fit(X, y)
+            mean, std = est.predict(Xq, return_std=True)
+            assert np.all(np.isfinite(mean)) and np.all(np.isfinite(std)) and np.all(std > 0), type(est).__name__
+            assert np.isfinite(est.beta_) and est.beta_ > 0
+            assert np.all(np.isfinite(est.coef_)) and np.all(np.isfinite(est.sigma_))
+        mo = MultiOutputRVM(gamma=gamma, bias=bias).fit(X, np.column_stack([y, -y]))
+        assert np.all(np.isfinite(mo.predict(Xq)))
+
+
+def test_degenerate_cases_give_honest_models():
+    cases = _degenerate_cases()
+    X, y, g = cases["zero_target"]
+    m = RVM(gamma=g).fit(X, y)
+    assert len(m.relevance_vectors_) == 0 and np.all(m.predict(X) == 0)  # nothing to explain
+    X, y, g = cases["constant_target"]
+    m = RVM(gamma=g, bias=True).fit(X, y)
+    assert len(m.relevance_vectors_) == 0 and m.intercept_ == pytest.approx(2.5)  # the bias alone
+    X, y, g = cases["tiny_gamma"]
+    m = RVM(gamma=g).fit(X, y)
+    assert len(m.relevance_vectors_) == 1  # all columns equal: one basis, the rest collinear
+    assert m.beta_ ** -0.5 == pytest.approx(np.sqrt(np.mean((y - m.predict(X)) ** 2)), rel=0.1)
+    X, y, g = cases["all_inputs_equal"]
+    m = RVM(gamma=g).fit(X, y)
+    assert m.beta_ ** -0.5 == pytest.approx(np.std(y), rel=0.25)  # noise = the spread of y
+
+
+# ---------------------------------------------------------------------------------------
+# input validation: one-line ValueErrors
+# ---------------------------------------------------------------------------------------
+def _bad_inputs():
+    X, y = np.linspace(0, 1, 10)[:, None], np.linspace(0, 1, 10)
+    Xnan, ynan, Xinf = X.copy(), y.copy(), X.copy()
+    Xnan[3, 0], ynan[2], Xinf[1, 0] = np.nan, np.nan, np.inf
+    return {
+        "X_nan": (Xnan, y, "X contains NaN or inf"),
+        "X_inf": (Xinf, y, "X contains NaN or inf"),
+        "y_nan": (X, ynan, "y contains NaN or inf"),
+        "y_inf": (X, np.where(y > 0.5, np.inf, y), "y contains NaN or inf"),
+        "short_y": (X, y[:-1], "y has 9 rows but X has 10"),
+        "y_2d": (X, np.column_stack([y, y]), "y must be 1-D"),
+        "X_1d": (X[:, 0], y, "X must be 2-D"),
+        "X_3d": (X[:, :, None], y, "X must be 2-D"),
+        "X_empty": (np.zeros((0, 1)), np.zeros(0), "X is empty"),
+        "X_no_features": (np.zeros((10, 0)), y, "0 feature"),
+        "X_strings": (np.array([["a"]] * 10), y, "X must be numeric"),
+    }
+
+
+@pytest.mark.parametrize("case", sorted(_bad_inputs()))
+@pytest.mark.parametrize("cls", [RVM, FixedBasisRVM, OnlineRVM])
+def test_bad_inputs_raise_one_line_value_errors(cls, case):
+    X, y, msg = _bad_inputs()[case]
+    est = cls(basis=np.zeros((2, 1))) if cls is FixedBasisRVM else cls()
+    with pytest.raises(ValueError) as err:
+        est.fit(X, y)
+    assert msg in str(err.value) and "\n" not in str(err.value)
+
+
+def test_predict_validates_too(sinc_fit):
+    _, _, m = sinc_fit
+    with pytest.raises(ValueError, match="X has 2 features, but RVM is expecting 1"):
+        m.predict(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="X contains NaN or inf"):
+        m.predict(np.array([[np.nan]]))
+    with pytest.raises(ValueError, match="must be 2-D"):
+        m.predict(np.zeros(3))
+    with pytest.raises(NotFittedError):
+        RVM().predict(np.zeros((1, 1)))
+
+
+@pytest.mark.parametrize(
+    "params, name",
+    [({"max_iter": -1}, "max_iter"), ({"tol": -1.0}, "tol"), ({"bias": "yes"}, "bias"), ({"gamma": 0.0}, "gamma"),
+     ({"beta_init": -2.0}, "beta_init"), ({"kernel": "linear"}, "kernel")],
+)
+def test_bad_hyperparameters_are_named(params, name):
+    with pytest.raises(ValueError, match=name):
+        RVM(**params).fit(*sinc_data(n=10))
+
+
+# ---------------------------------------------------------------------------------------
+# scikit-learn conventions and snapshots
+# ---------------------------------------------------------------------------------------
+def test_get_set_params_and_clone():
+    m = RVM(gamma=0.3, bias=True, max_iter=50)
+    assert m.get_params()["gamma"] == 0.3 and m.get_params()["max_iter"] == 50
+    m.set_params(gamma=0.1)
+    c = clone(m)
+    assert c.get_params() == m.get_params() and not hasattr(c, "beta_")
+    deep = RVM(kernel=RBFKernel(0.5)).get_params(deep=True)
+    assert deep["kernel__gamma"] == 0.5
+    # a fitted model keeps its kernel even if the parameters change afterwards
+    X, y = sinc_data(seed=8)
+    m.fit(X, y)
+    before = m.predict(X_TEST)
+    m.set_params(gamma=5.0)
+    np.testing.assert_array_equal(m.predict(X_TEST), before)
+
+
+def test_passes_sklearn_estimator_checks():
+    from sklearn.utils.estimator_checks import check_estimator
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_estimator(RVM())
+
+
+@pytest.mark.parametrize("make", [
+    lambda: RVM(gamma=GAMMA, bias=True),
+    lambda: RVM(kernel=ProductKernel([RBFKernel(GAMMA, bounds=([-10.0], [10.0]))], dims=[[0]])),
+    lambda: FixedBasisRVM(basis=np.linspace(-9, 9, 7)[:, None], gamma=GAMMA, bias=True),
+])
+def test_npz_snapshot_round_trip(tmp_path, make):
+    X, y = sinc_data(seed=10)
+    m = make().fit(X, y)
+    path = tmp_path / "rvm.npz"
+    m.save_npz(path)
+    with np.load(path, allow_pickle=False) as z:  # plain arrays + JSON, no pickle
+        params = json.loads(str(z["__params__"]))
+        assert all(z[k].dtype != object for k in z.files)
+    assert params["max_iter"] == m.max_iter
+    back = type(m).load_npz(path)
+    mean, std = m.predict(X_TEST, return_std=True)
+    mean2, std2 = back.predict(X_TEST, return_std=True)
+    np.testing.assert_array_equal(mean, mean2)
+    np.testing.assert_array_equal(std, std2)
+    assert back.get_params(deep=False).keys() == m.get_params(deep=False).keys()
+    save_npz(m, tmp_path / "again.npz")
+    np.testing.assert_array_equal(load_npz(tmp_path / "again.npz").predict(X_TEST), mean)
+    with pytest.raises(ValueError, match="snapshot"):
+        OnlineRVM.load_npz(path)
