@@ -168,13 +168,10 @@ class FittedQAgent:
         self.timers.evaluation += time.perf_counter() - t0
         return result
 
-    def snapshot(self) -> Dict[str, np.ndarray]:
-        """The target FA as plain arrays (for ``.npz``)."""
-        if hasattr(self.target, "arrays"):
-            return self.target.arrays()
-        if self.target is not None and hasattr(self.target, "get_weights"):
-            return {"weights": np.asarray(self.target.get_weights())}
-        return {}
+    @property
+    def model(self):
+        """The target FA: what the agent acts with (``sbrl.fa.load_npz`` reloads its snapshot)."""
+        return self.target
 
 
 def run_fitted_q(agent: FittedQAgent, n_minibatches: int, start_states: np.ndarray, max_steps: int,

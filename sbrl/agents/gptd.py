@@ -89,8 +89,10 @@ class GPTDAgent:
         return {"collected_reward": rewards / n_steps, "goals_reached": float(goals),
                 "n_rv": float(self.gptd.n_bases_), "epsilon": float(getattr(self.exploration, "epsilon", np.nan))}
 
-    def snapshot(self) -> Dict[str, np.ndarray]:
-        return {"dictionary": self.gptd.dictionary_, "alpha": self.gptd.alpha_}
+    @property
+    def model(self):
+        """The GP: what the agent acts with (``sbrl.fa.load_npz`` reloads its snapshot)."""
+        return self.gptd
 
 
 def run_online(agent: GPTDAgent, n_chunks: int, chunk: int, start_states, max_steps: int,
