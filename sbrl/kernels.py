@@ -4,7 +4,16 @@ The dissertation uses one kernel throughout: the Gaussian (RBF) kernel on inputs
 by known bounds ("the radial basis function (RBF) kernel with normalized input", section
 4.2.1),
 
-    k(x, x') = exp(-γ ‖x̃ - x̃'‖²),      x̃ = (x - lower) / (upper - lower),
+    k(x, x') = exp(-γ ‖x̃ - x̃'‖²),      x̃ = (x - centre) / σ,
+    centre = (lower + upper) / 2,        σ = (upper - lower) / √12.
+
+"Normalized" is read as standardised — zero mean and unit variance — with the moments of the
+uniform distribution on the known bounds, the way Anderson's group standardises network
+inputs, but fixed by the bounds rather than by a sample, so that kernels of successive
+minibatch RVMs (and their transferred RVs) agree. The reading matters: it scales γ by 12
+against inputs mapped to [0, 1]. With it the dissertation's γ_k values work as published
+(mountain car γ_k = 0.1 learns; on [0, 1] inputs the same γ_k gives a near-constant kernel
+with 3-4 RVs that does not learn in 60 minibatches — our pilot runs).
 
 and, in chapter 5 (section 5.2.3), the product of such kernels over separate groups of input
 columns (state × action × goal):
@@ -91,10 +100,11 @@ class RBFKernel(Kernel):
         Inverse squared width γ > 0 (the dissertation's γ_k). Same convention as
         scikit-learn's ``rbf_kernel`` and sklearn-rvm's ``EMRVR(gamma=...)``: no factor ½.
     bounds : None or (lower, upper), default=None
-        Known input ranges, two length-d sequences. Each input is mapped to
-        x̃ = (x - lower) / (upper - lower) ∈ [0, 1] before the distance is taken, so γ is in
-        units of the normalised input (γ_k = 0.1 on normalised mountain-car state-actions, as
-        in section 4.2.1). ``None`` uses the raw inputs.
+        Known input ranges, two length-d sequences. Each input is standardised,
+        x̃ = (x - centre) / σ with centre = (lower + upper)/2 and σ = (upper - lower)/√12
+        (zero mean, unit variance if uniform on the bounds), before the distance is taken,
+        so γ is in units of the normalised input (γ_k = 0.1 on normalised mountain-car
+        state-actions, as in section 4.2.1). ``None`` uses the raw inputs.
     """
 
     def __init__(self, gamma: float = 1.0, bounds: Optional[Sequence[Sequence[float]]] = None):
@@ -110,7 +120,7 @@ class RBFKernel(Kernel):
             raise ValueError(f"gamma must be a finite number > 0 (got {g!r})")
 
     def _lower_width(self):
-        """(lower, upper - lower) as float arrays, or (None, None) without bounds."""
+        """(lower, upper - lower) as float arrays, or (None, None) without bounds (checked)."""
         if self.bounds is None:
             return None, None
         try:
@@ -129,6 +139,13 @@ class RBFKernel(Kernel):
             raise ValueError(f"bounds need finite lower < upper in every dimension (got {self.bounds!r})")
         return lower, width
 
+    def offset_scale(self):
+        """(centre, 1/σ) of the standardisation x̃ = (x − centre) / σ, or (None, None)."""
+        lower, width = self._lower_width()
+        if lower is None:
+            return None, None
+        return lower + width / 2.0, np.sqrt(12.0) / width
+
     @property
     def n_features(self) -> Optional[int]:
         """d when ``bounds`` fixes it, else None."""
@@ -136,14 +153,14 @@ class RBFKernel(Kernel):
         return None if lower is None else lower.shape[0]
 
     def normalise(self, X: Any) -> np.ndarray:
-        """x̃ = (x - lower) / (upper - lower) row-wise (identity without bounds)."""
+        """x̃ = (x - centre) / σ row-wise (identity without bounds)."""
         X = _as_2d(X, "X")
-        lower, width = self._lower_width()
-        if lower is None:
+        offset, scale = self.offset_scale()
+        if offset is None:
             return X
-        if X.shape[1] != lower.shape[0]:
-            raise ValueError(f"X has {X.shape[1]} features but bounds have {lower.shape[0]}")
-        return (X - lower) / width
+        if X.shape[1] != offset.shape[0]:
+            raise ValueError(f"X has {X.shape[1]} features but bounds have {offset.shape[0]}")
+        return (X - offset) * scale
 
     # -- kernel ----------------------------------------------------------------------
     def __call__(self, X: Any, Y: Any = None) -> np.ndarray:
@@ -159,10 +176,10 @@ class RBFKernel(Kernel):
         return np.exp(K, out=K)
 
     def gradient(self, x: Any, Y: Any) -> np.ndarray:
-        """∂k(x, Y[j]) / ∂x = -2γ k(x, Y[j]) (x̃ - Ỹ[j]) / (upper - lower): shape (m, d).
+        """∂k(x, Y[j]) / ∂x = -2γ k(x, Y[j]) (x̃ - Ỹ[j]) / σ: shape (m, d).
 
-        This is eq. 5.1 of the dissertation per relevance vector; the division by the bound
-        widths converts the derivative from normalised to raw input units.
+        This is eq. 5.1 of the dissertation per relevance vector; the division by σ (the
+        normalisation's scale) converts the derivative from normalised to raw input units.
         """
         x = np.asarray(x, dtype=float).reshape(1, -1)
         Y = _as_2d(Y, "Y")
@@ -171,8 +188,8 @@ class RBFKernel(Kernel):
         xn, Yn = self.normalise(x), self.normalise(Y)
         k = self(x, Y)[0]  # (m,)
         grad = -2.0 * float(self.gamma) * k[:, None] * (xn - Yn)
-        _, width = self._lower_width()
-        return grad if width is None else grad / width
+        _, scale = self.offset_scale()
+        return grad if scale is None else grad * scale
 
     def diag(self, X: Any) -> np.ndarray:
         return np.ones(_as_2d(X, "X").shape[0])

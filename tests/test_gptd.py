@@ -129,7 +129,8 @@ def test_custom_kernel_callable():
 def test_ald_keeps_dictionary_small_and_every_input_within_nu(method):
     rng = np.random.default_rng(5)
     nu = 0.05
-    model = GPTD(gamma=4.0, bounds=([-1, -1], [1, 1]), nu=nu, sigma0=0.1, method=method)
+    gamma = 1.0 / 3.0  # on [-1, 1]² the standardised distance² is 3·d²: γ = 1 on raw inputs
+    model = GPTD(gamma=gamma, bounds=([-1, -1], [1, 1]), nu=nu, sigma0=0.1, method=method)
     seen = []
     for _ in range(10):
         X = np.clip(np.cumsum(rng.normal(scale=0.1, size=(41, 2)), axis=0), -1, 1)
@@ -142,7 +143,7 @@ def test_ald_keeps_dictionary_small_and_every_input_within_nu(method):
     assert model.n_bases_ < 0.2 * len(seen_all)
     # The dictionary's own residuals are zero, and K̃⁻¹ is the inverse of its Gram matrix.
     np.testing.assert_allclose(model.ald_delta(model.dictionary_), 0, atol=1e-8)
-    K = rbf_kernel(model.dictionary_, model.dictionary_, 4.0, [-1, -1], [1, 1])
+    K = rbf_kernel(model.dictionary_, model.dictionary_, gamma, [-1, -1], [1, 1])
     np.testing.assert_allclose(model.K_inv_ @ K, np.eye(model.n_bases_), atol=1e-6)
     assert model.alpha_.shape == (model.n_bases_,)
     assert model.C_.shape == (model.n_bases_, model.n_bases_)

@@ -33,11 +33,22 @@ def test_rbf_normalises_by_bounds():
     X = lo + (hi - lo) * RNG.random((6, 3))
     Y = lo + (hi - lo) * RNG.random((3, 3))
     K = RBFKernel(gamma=0.1, bounds=BOUNDS)(X, Y)
-    Xn, Yn = (X - lo) / (hi - lo), (Y - lo) / (hi - lo)
-    np.testing.assert_allclose(K, np.exp(-0.1 * ((Xn[:, None] - Yn[None]) ** 2).sum(-1)), rtol=1e-13)
-    # velocity spans 0.14, position 1.8: without normalisation velocity would not matter
+    # standardised with the uniform distribution's moments: centre (lo + hi)/2, std (hi - lo)/√12
+    sigma = (hi - lo) / np.sqrt(12.0)
+    Xn, Yn = (X - (lo + hi) / 2) / sigma, (Y - (lo + hi) / 2) / sigma
+    np.testing.assert_allclose(K, np.exp(-0.1 * ((Xn[:, None] - Yn[None]) ** 2).sum(-1)), rtol=1e-12)
+    # velocity spans 0.14, position 1.8: without normalisation velocity would not matter;
+    # across the whole velocity range the normalised distance is √12 standard deviations
     a, b = np.array([[0.0, -0.07, 0.0]]), np.array([[0.0, 0.07, 0.0]])
-    assert RBFKernel(gamma=1.0, bounds=BOUNDS)(a, b)[0, 0] == pytest.approx(np.exp(-1.0))
+    assert RBFKernel(gamma=1.0, bounds=BOUNDS)(a, b)[0, 0] == pytest.approx(np.exp(-12.0))
+
+
+def test_normalised_inputs_have_zero_mean_unit_variance_under_the_uniform():
+    lo, hi = np.array(BOUNDS[0]), np.array(BOUNDS[1])
+    X = lo + (hi - lo) * np.random.default_rng(1).random((200000, 3))
+    Z = RBFKernel(gamma=1.0, bounds=BOUNDS).normalise(X)
+    np.testing.assert_allclose(Z.mean(axis=0), 0.0, atol=0.01)
+    np.testing.assert_allclose(Z.std(axis=0), 1.0, atol=0.01)
 
 
 def test_gram_matrix_is_symmetric_with_unit_diagonal():

@@ -153,10 +153,11 @@ def test_sinc_accuracy_and_sparsity_match_tippings_rvm():
 
 
 def test_bounds_normalisation_is_a_rescaled_gamma():
-    """On [-10, 10], normalising to [0, 1] multiplies distances by 1/20: γ_norm = 400 γ."""
+    """On [-10, 10], standardising (σ = 20/√12) multiplies distances² by 12/400:
+    γ_norm = 400 γ / 12."""
     X, y = sinc_data(seed=2)
     a = RVM(gamma=GAMMA).fit(X, y)
-    b = RVM(gamma=400 * GAMMA, bounds=([-10.0], [10.0])).fit(X, y)
+    b = RVM(gamma=400 * GAMMA / 12, bounds=([-10.0], [10.0])).fit(X, y)
     np.testing.assert_allclose(a.predict(X_TEST), b.predict(X_TEST), atol=1e-8)
 
 
@@ -198,7 +199,7 @@ def test_product_kernel_on_state_action_inputs():
     rng = np.random.default_rng(7)
     X = np.column_stack([rng.uniform(-1, 1, 200), rng.integers(0, 3, 200)])
     y = np.sin(3 * X[:, 0]) * (X[:, 1] - 1) + 0.05 * rng.standard_normal(200)
-    kern = ProductKernel([RBFKernel(10.0, bounds=([-1.0], [1.0])), RBFKernel(10.0)], dims=[[0], [1]])
+    kern = ProductKernel([RBFKernel(10.0 / 3, bounds=([-1.0], [1.0])), RBFKernel(10.0)], dims=[[0], [1]])
     m = RVM(kernel=kern).fit(X, y)
     truth = np.sin(3 * X[:, 0]) * (X[:, 1] - 1)
     assert np.sqrt(np.mean((m.predict(X) - truth) ** 2)) < 0.05

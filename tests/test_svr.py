@@ -113,9 +113,9 @@ def test_duplicate_inputs():
 def test_bounds_normalisation_and_custom_kernel():
     X, y = _data(n=80, seed=7)
     lower, upper = np.array([-3.0, -3.0]), np.array([3.0, 3.0])
-    # x̃ = (x + 3) / 6 on these bounds, so γ on x̃ equals γ/36 on x
-    a = OnlineSVR(C=2.0, epsilon=0.1, gamma=18.0, bounds=(lower, upper)).fit(X, y)
-    np.testing.assert_allclose(a._k(lower[None], upper[None]), np.exp(-18.0 * 2))
+    # x̃ = x / σ with σ = 6/√12 on these bounds (sbrl.kernels), so γ on x̃ equals 12γ/36 on x
+    a = OnlineSVR(C=2.0, epsilon=0.1, gamma=1.5, bounds=(lower, upper)).fit(X, y)
+    np.testing.assert_allclose(a._k(lower[None], upper[None]), np.exp(-1.5 * 2 * 12))
     b = OnlineSVR(C=2.0, epsilon=0.1, gamma=0.5).fit(X, y)
     np.testing.assert_allclose(a.predict(X), b.predict(X), atol=1e-9)
     lin = OnlineSVR(C=2.0, epsilon=0.1, kernel=lambda A, B: A @ B.T).fit(X, y)

@@ -87,8 +87,9 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator
+
+from sbrl.kernels import RBFKernel
 
 __all__ = ["GPTD", "rbf_kernel"]
 
@@ -96,19 +97,10 @@ _METHODS = ("deterministic", "monte_carlo")
 
 
 def rbf_kernel(X, Y, gamma, lower=None, upper=None, signal_std=1.0):
-    """k(x, y) = signal_std² · exp(−γ ‖x̃ − ỹ‖²), x̃ = (x − lower)/(upper − lower) ∈ [0, 1].
-
-    The same normalisation as the RVMs' kernels (``sbrl.kernels.RBFKernel``), so γ_k means
-    the same for every function approximator.
-    """
-    X = np.atleast_2d(np.asarray(X, dtype=float))
-    Y = np.atleast_2d(np.asarray(Y, dtype=float))
-    if lower is not None:
-        lower = np.asarray(lower, dtype=float)
-        width = np.asarray(upper, dtype=float) - lower
-        X = (X - lower) / width
-        Y = (Y - lower) / width
-    return signal_std ** 2 * np.exp(-gamma * cdist(X, Y, "sqeuclidean"))
+    """k(x, y) = signal_std² · exp(−γ ‖x̃ − ỹ‖²) with the RVMs' kernel and normalisation
+    (:class:`sbrl.kernels.RBFKernel`), so γ_k means the same for every function approximator."""
+    bounds = None if lower is None else (lower, upper)
+    return signal_std ** 2 * RBFKernel(gamma=gamma, bounds=bounds)(X, Y)
 
 
 class GPTD(BaseEstimator):

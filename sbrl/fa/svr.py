@@ -49,8 +49,9 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, RegressorMixin
+
+from sbrl.kernels import RBFKernel
 
 from sbrl.fa.gptd import _params_from_json, _params_json
 
@@ -130,11 +131,7 @@ class OnlineSVR(RegressorMixin, BaseEstimator):
         Y = np.atleast_2d(np.asarray(Y, dtype=float))
         if self.kernel is not None:
             return np.asarray(self.kernel(X, Y), dtype=float)
-        if self.bounds is not None:  # x̃ = (x − lower)/(upper − lower), as sbrl.kernels
-            lo, hi = (np.asarray(b, dtype=float) for b in self.bounds)
-            X = (X - lo) / (hi - lo)
-            Y = (Y - lo) / (hi - lo)
-        return np.exp(-self.gamma * cdist(X, Y, "sqeuclidean"))
+        return RBFKernel(gamma=self.gamma, bounds=self.bounds)(X, Y)  # the RVMs' kernel
 
     def _reset(self, d):
         self._validate()

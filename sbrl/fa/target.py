@@ -41,15 +41,14 @@ def _rbf_expansion(Xn: np.ndarray, Cn: np.ndarray, w: np.ndarray, gamma: float) 
 
 
 class KernelExpansion:
-    """Q(x) = Σ w_i k(x, x_i) + b for an RBF kernel on bound-normalised inputs."""
+    """Q(x) = Σ w_i k(x, x_i) + b for :class:`sbrl.kernels.RBFKernel` on bounded inputs."""
 
-    def __init__(self, gamma: float, bounds=None, n_features: Optional[int] = None):
+    def __init__(self, gamma: float, bounds):
         self.kernel = RBFKernel(gamma=gamma, bounds=bounds)
-        lower, width = self.kernel._lower_width()
-        self.n_features = n_features if lower is None else len(lower)
-        d = self.n_features or 0
-        self._lower = np.zeros(d) if lower is None else lower
-        self._scale = np.ones(d) if width is None else 1.0 / width
+        offset, scale = self.kernel.offset_scale()  # the kernel's own normalisation
+        if offset is None:
+            raise ValueError("KernelExpansion needs the input bounds (its kernel normalises by them)")
+        self._offset, self._scale = offset, scale
         self.gamma = float(gamma)
         self.centres = np.zeros((0, d))
         self.weights = np.zeros(0)
@@ -60,7 +59,7 @@ class KernelExpansion:
         return len(self.weights)
 
     def _normalise(self, X: np.ndarray) -> np.ndarray:
-        return (np.asarray(X, dtype=float) - self._lower) * self._scale
+        return (np.asarray(X, dtype=float) - self._offset) * self._scale
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
@@ -69,19 +68,19 @@ class KernelExpansion:
         return _rbf_expansion(self._normalise(X), self._centres_n, self.weights, self.gamma) + self.intercept
 
     def set(self, centres: np.ndarray, weights: np.ndarray, intercept: float = 0.0) -> None:
-        centres = np.asarray(centres, dtype=float).reshape(len(weights), -1)
+        d = len(self._offset)
+        centres = np.asarray(centres, dtype=float).reshape(len(weights), d)
         keep = np.asarray(weights) != 0.0
         self.centres = np.ascontiguousarray(centres[keep])
         self.weights = np.ascontiguousarray(np.asarray(weights, dtype=float)[keep])
         self.intercept = float(intercept)
-        self._centres_n = np.ascontiguousarray(self._normalise(self.centres)) if len(self.centres) else \
-            np.zeros((0, centres.shape[1]))
+        self._centres_n = np.ascontiguousarray(self._normalise(self.centres))
 
     def union_blend(self, centres: np.ndarray, weights: np.ndarray, c: float, intercept: float = 0.0) -> None:
         """RV(FA) ← RV(FA) ∪ RV(new);  w(FA) ← (1 − c) w(FA) + c w(new)  (Algorithm 2).
 
         Bases are matched by their exact input vector (transferred RVs are copies)."""
-        centres = np.asarray(centres, dtype=float).reshape(len(weights), -1)
+        centres = np.asarray(centres, dtype=float).reshape(len(weights), len(self._offset))
         index = {row.tobytes(): i for i, row in enumerate(self.centres)}
         merged_c = list(self.centres)
         merged_w = list((1.0 - c) * self.weights)
@@ -93,8 +92,7 @@ class KernelExpansion:
                 merged_w.append(c * w_new)
             else:
                 merged_w[i] += c * w_new
-        d = centres.shape[1] if len(centres) else self.centres.shape[1]
-        self.set(np.array(merged_c).reshape(-1, d), np.array(merged_w), (1.0 - c) * self.intercept + c * intercept)
+        self.set(np.array(merged_c).reshape(-1, len(self._offset)), np.array(merged_w), (1.0 - c) * self.intercept + c * intercept)
 
     def n_active(self, threshold: float = 1e-5) -> int:
         """Bases with |w| > threshold (section 6.4's "active RVs")."""
@@ -102,8 +100,7 @@ class KernelExpansion:
 
     def arrays(self) -> dict:
         """The expansion as plain arrays."""
-        lower = self._lower
-        upper = lower + 1.0 / self._scale
+        lower, upper = (np.asarray(b, dtype=float) for b in self.kernel.bounds)
         return {"centres": self.centres, "weights": self.weights, "intercept": np.array(self.intercept),
                 "gamma": np.array(self.gamma), "lower": lower, "upper": upper}
 
