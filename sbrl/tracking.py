@@ -72,10 +72,34 @@ def artifact_location(uri: str, figure: str) -> Optional[str]:
     return (db_path.resolve().parent / "mlartifacts" / figure).as_uri()
 
 
+_INITIALISED: set = set()
+
+
 def client():
+    """An MlflowClient on :func:`tracking_uri`.
+
+    Opening a SQLite store creates or migrates its tables; two processes doing that at
+    once collide ("table ... already exists"). The first open per process and store is
+    therefore serialised with an exclusive lock on a file beside the database.
+    """
     from mlflow.tracking import MlflowClient
 
-    return MlflowClient(tracking_uri=tracking_uri())
+    uri = tracking_uri()
+    if uri in _INITIALISED or urlparse(uri).scheme != "sqlite":
+        return MlflowClient(tracking_uri=uri)
+    import fcntl
+
+    db_path = Path(uri[len("sqlite:///"):])
+    db_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(f"{db_path}.init-lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            mlflow_client = with_retry(MlflowClient, tracking_uri=uri)
+            with_retry(mlflow_client.search_experiments, max_results=1)  # touch the store: tables ready
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+    _INITIALISED.add(uri)
+    return mlflow_client
 
 
 def _transient(err: Exception) -> bool:

@@ -118,6 +118,20 @@ def test_joblib_sweep_then_resume_adds_nothing(tmp_path):
     assert "skip" in second.stdout + second.stderr
 
 
+def test_jobs_started_together_on_a_fresh_store_all_finish(tmp_path):
+    """Independent processes (not one sweep) racing to create a new store's tables."""
+    uri = store_uri(tmp_path)
+    env = dict(os.environ, MLFLOW_TRACKING_URI=uri)
+    procs = [subprocess.Popen([sys.executable, "-m", "sbrl", "experiment=fig_6_2", "profile=smoke", f"seed={seed}",
+                               f"hydra.run.dir={tmp_path / f'run-{seed}'}"], env=env, cwd=tmp_path,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for seed in (0, 1, 2)]
+    for p in procs:
+        assert p.wait(timeout=300) == 0, p.stderr.read().decode()[-2000:]
+    runs = job_runs(uri, "fig-6.2")
+    assert sorted(r.data.tags["sbrl.seed"] for r in runs) == ["0", "1", "2"]
+    assert {r.info.status for r in runs} == {"FINISHED"}
+
+
 # --------------------------------------------------------------------------------------
 # Interrupted and killed jobs
 # --------------------------------------------------------------------------------------

@@ -66,24 +66,32 @@ class GPTDAgent:
         a = self._choose(s)
         self.timers.action_selection += clock() - t0
         rewards, goals = 0.0, 0
+        timers = self.timers
         for _ in range(n_steps):
             t0 = clock()
             obs, r, terminated, _, _ = env.step(a)
             t1 = clock()
             s2 = as_state(obs)
             x = self.inputs.pairs(s[None], [a])[0]
-            if terminated:
+            if terminated:  # the value after the goal is 0: a terminal GPTD transition
                 self.gptd.update(x, r, terminal=True)
                 s = as_state(env.reset()[0])
+                t2 = clock()
                 a = self._choose(s)
                 goals += 1
             else:
-                a2 = self._choose(s2)
+                a2 = self._choose(s2)  # SARSA: the next action, on the current posterior
+                t2 = clock()
                 self.gptd.update(x, r, self.inputs.pairs(s2[None], [a2])[0])
                 s, a = s2, a2
-            t2 = clock()
-            self.timers.env_step += t1 - t0
-            self.timers.fit += t2 - t1  # action selection of a_{t+1} included (it is tiny)
+            t3 = clock()
+            timers.env_step += t1 - t0
+            if terminated:
+                timers.fit += t2 - t1
+                timers.action_selection += t3 - t2
+            else:
+                timers.action_selection += t2 - t1
+                timers.fit += t3 - t2
             rewards += r
         self.timers.n_env_steps += n_steps
         return {"collected_reward": rewards / n_steps, "goals_reached": float(goals),

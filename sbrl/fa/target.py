@@ -50,6 +50,7 @@ class KernelExpansion:
             raise ValueError("KernelExpansion needs the input bounds (its kernel normalises by them)")
         self._offset, self._scale = offset, scale
         self.gamma = float(gamma)
+        d = len(offset)
         self.centres = np.zeros((0, d))
         self.weights = np.zeros(0)
         self.intercept = 0.0
