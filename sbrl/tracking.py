@@ -221,7 +221,7 @@ def reap_orphans(mlflow_client, experiment_id: str) -> int:
 
 
 class Interrupted(KeyboardInterrupt):
-    """Raised in a job on SIGTERM, so that its run ends KILLED like on Ctrl-C."""
+    """Raised in a job on SIGTERM or SIGINT, so that its run ends KILLED."""
 
 
 def _raise_interrupted(signum, frame):  # pragma: no cover - exercised through a subprocess
@@ -257,7 +257,7 @@ class JobRun:
         self.run_id: Optional[str] = None
         self.skipped = False
         self._buffer: List[Any] = []
-        self._previous_sigterm = None
+        self._previous_handlers: Dict[int, Any] = {}
 
     # ----- lifecycle -------------------------------------------------------------------
     def __enter__(self) -> "JobRun":
@@ -284,15 +284,18 @@ class JobRun:
         run = with_retry(self.client.create_run, exp_id, tags=tags, run_name=f"{self.arm}-seed{self.seed}")
         self.run_id = run.info.run_id
         self._log_config()
+        # SIGTERM (and SIGINT, which a process started in the background inherits as
+        # ignored) interrupt the job so that its run ends KILLED.
         try:
-            self._previous_sigterm = signal.signal(signal.SIGTERM, _raise_interrupted)
+            self._previous_handlers = {sig: signal.signal(sig, _raise_interrupted)
+                                       for sig in (signal.SIGTERM, signal.SIGINT)}
         except ValueError:  # not the main thread: leave signals alone
-            self._previous_sigterm = None
+            self._previous_handlers = {}
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
-        if self._previous_sigterm is not None:
-            signal.signal(signal.SIGTERM, self._previous_sigterm)
+        for sig, handler in self._previous_handlers.items():
+            signal.signal(sig, handler)
         if self.run_id is None:
             return False
         if exc_type is None:
