@@ -1,0 +1,138 @@
+"""Minibatch RVM-RL (Algorithm 2): its heuristics, transfer and Bellman targets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from sbrl.agents.common import StateActionInputs, Transitions, make_env
+from sbrl.agents.fitted_q import FittedQAgent
+from sbrl.fa import RVM, load_npz
+from sbrl.fa.target import KernelExpansion
+from sbrl.heuristics import AcceptAll, NoTransfer, Replace, RMSEFilter, SnapshotStore, UnionBlend
+from sbrl.policies import EpsilonGreedy, ExponentialDecay
+
+MC = OmegaConf.create({"id": "sbrl/MountainCar-v0", "kwargs": {}})
+BOUNDS = [[-1.2, -0.07, -1.0], [0.6, 0.07, 1.0]]
+
+
+class HandMadeRVM:
+    """A fitted RVM reduced to what the heuristics read: its RVs and weights."""
+
+    def __init__(self, rvs, weights, intercept=0.0):
+        self.relevance_vectors_ = np.asarray(rvs, dtype=float)
+        self.coef_ = np.asarray(weights, dtype=float)
+        self.intercept_ = intercept
+
+
+def test_union_blend_unites_bases_and_blends_weights():
+    target = KernelExpansion(0.1, BOUNDS)
+    a, b, c = [-0.5, 0.0, 1.0], [0.1, 0.02, -1.0], [0.3, -0.01, 0.0]
+    UnionBlend(1.0).apply(target, HandMadeRVM([a, b], [2.0, -1.0]))
+    np.testing.assert_allclose(target.weights, [2.0, -1.0])  # c = 1: the new RVM exactly
+    UnionBlend(0.25).apply(target, HandMadeRVM([b, c], [4.0, 8.0]))
+    # RV(FA) ∪ RV(new) = {a, b, c};  w = 0.75 w_old + 0.25 w_new (0 where a side lacks it)
+    np.testing.assert_allclose(target.centres, [a, b, c])
+    np.testing.assert_allclose(target.weights, [0.75 * 2.0, 0.75 * -1.0 + 0.25 * 4.0, 0.25 * 8.0])
+    # the expansion predicts Σ w k(x, c_i) with the RVMs' kernel
+    x = np.array([[0.0, 0.01, 1.0]])
+    kernel = target.kernel(x, target.centres)[0]
+    assert target.predict(x)[0] == pytest.approx(kernel @ target.weights)
+
+
+def test_union_blend_with_c_one_drops_bases_the_new_rvm_lacks():
+    target = KernelExpansion(0.1, BOUNDS)
+    UnionBlend(1.0).apply(target, HandMadeRVM([[0.0, 0.0, 0.0], [0.1, 0.0, 1.0]], [1.0, 2.0]))
+    UnionBlend(1.0).apply(target, HandMadeRVM([[0.1, 0.0, 1.0]], [5.0]))
+    np.testing.assert_allclose(target.centres, [[0.1, 0.0, 1.0]])  # "weights of discarded RVs become zero"
+    np.testing.assert_allclose(target.weights, [5.0])
+
+
+def test_filter_accepts_below_threshold_only():
+    f = RMSEFilter(0.5)
+    assert f.accept(0.49) and not f.accept(0.5) and not f.accept(np.nan)
+    assert AcceptAll().accept(1e9)
+    with pytest.raises(ValueError):
+        RMSEFilter(0.0)
+
+
+def test_replace_makes_the_new_model_the_target():
+    new = object()
+    assert Replace().apply(None, new) is new
+
+
+def test_snapshot_store_keeps_the_transitions_of_the_rvs():
+    states = np.arange(10, dtype=float).reshape(5, 2)
+    batch = Transitions(states, np.array([0, 1, 2, 0, 1]), np.arange(5.0), states + 1, np.zeros(5, bool))
+    inputs = np.hstack([states, batch.actions[:, None].astype(float)])
+    store = SnapshotStore()
+    store.store(inputs[[3, 1]], inputs, batch)
+    kept = store.transitions()
+    np.testing.assert_array_equal(kept.rewards, [1.0, 3.0])
+    np.testing.assert_array_equal(kept.states, states[[1, 3]])
+    assert NoTransfer().transitions() is None
+
+
+def _agent(fa=None, **kwargs):
+    return FittedQAgent(env_cfg=MC, fa=fa or RVM(gamma=0.1, bounds=BOUNDS), filter=RMSEFilter(10.0),
+                        blend=UnionBlend(1.0), transfer=SnapshotStore(), exploration=EpsilonGreedy(1.0, 0.1, factor=0.9),
+                        rng=np.random.default_rng(0), env_seed=0, samples_per_minibatch=200, kernel_gamma=0.1, **kwargs)
+
+
+def test_targets_are_the_bellman_targets():
+    agent = _agent()
+    UnionBlend(1.0).apply(agent.target, HandMadeRVM([[-0.5, 0.0, 1.0], [-0.2, 0.03, -1.0]], [-3.0, 2.0]))
+    batch = agent.collect()
+    batch.terminals[5] = True
+    y = agent.bellman_targets(batch)
+    q_next = agent.q_values(batch.next_states)
+    expected = batch.rewards + 0.99 * q_next.max(axis=1)
+    expected[5] = batch.rewards[5]  # y = r at a terminal state
+    np.testing.assert_allclose(y, expected)
+    # Q of each (s, a) is the expansion at the input (s, action value)
+    inputs = StateActionInputs(make_env(MC))
+    x = inputs.pairs(batch.next_states[:3], [0, 1, 2])
+    np.testing.assert_allclose(q_next[np.arange(3), [0, 1, 2]], agent.target.predict(x))
+
+
+def test_transfer_keeps_the_stored_rvs_as_the_next_models_initial_bases(monkeypatch):
+    agent = _agent()
+    agent.train(agent.collect())
+    stored = agent.transfer.transitions()
+    assert stored is not None and len(stored) == len(agent.target)
+    stored_inputs = agent.inputs.pairs(stored.states, stored.actions)
+    np.testing.assert_allclose(np.sort(stored_inputs, axis=0), np.sort(agent.target.centres, axis=0))
+
+    seen = {}
+    original = RVM.fit
+
+    def spy(self, X, y, initial_basis=None, initial_targets=None):
+        seen["initial_basis"], seen["initial_targets"] = initial_basis, initial_targets
+        return original(self, X, y, initial_basis=initial_basis, initial_targets=initial_targets)
+
+    monkeypatch.setattr(RVM, "fit", spy)
+    expected_targets = agent.bellman_targets(stored)  # recomputed with the current target FA
+    agent.train(agent.collect())
+    np.testing.assert_allclose(seen["initial_basis"], stored_inputs)
+    np.testing.assert_allclose(seen["initial_targets"], expected_targets)
+
+
+def test_exponential_decay_schedules():
+    per_minibatch = ExponentialDecay(1.0, 0.1, factor=0.9885)
+    assert per_minibatch(0) == 1.0 and per_minibatch(10) == pytest.approx(0.9885**10)
+    assert per_minibatch(1000) == 0.1  # the floor
+    over_run = ExponentialDecay(1.0, 0.01, steps=500)
+    assert over_run(500) == pytest.approx(0.01) and over_run(250) == pytest.approx(0.1)
+
+
+def test_target_expansion_round_trips_through_npz(tmp_path):
+    target = KernelExpansion(0.1, BOUNDS)
+    UnionBlend(1.0).apply(target, HandMadeRVM([[-0.5, 0.0, 1.0]], [-3.0]))
+    target.save_npz(tmp_path / "t.npz")
+    again = load_npz(tmp_path / "t.npz")
+    x = np.random.default_rng(0).uniform(-0.5, 0.5, size=(5, 3))
+    np.testing.assert_allclose(again.predict(x), target.predict(x))
+    empty = KernelExpansion(0.1, BOUNDS)
+    empty.save_npz(tmp_path / "e.npz")
+    assert len(load_npz(tmp_path / "e.npz")) == 0
