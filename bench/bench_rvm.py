@@ -1,6 +1,8 @@
-"""Benchmark: sbrl's fast sequential RVM against EM-based RVM and ARD regression.
+"""Benchmark: sbrl's fast sequential RVM against EM-based RVM and ARD regression, and the
+online RVMs' per-step costs.
 
     python bench/bench_rvm.py [--sizes 100 300 1000 3000] [--budget 120] [--seed 0]
+                              [--online-samples 2000] [--sections batch online]
 
 Data: Tipping's sinc, sin(x)/x, at N equally spaced inputs on [-10, 10] with N(0, 0.1²)
 noise; the test RMS is measured against the noise-free curve on 1000 grid points.
@@ -21,6 +23,15 @@ O(N³) exceeds ``--budget`` seconds (EMRVR at N = 3000 takes about 4 minutes on 
 the output says so. #RV counts the kernel bases kept
 (sbrl: relevance_vectors_; EMRVR: relevance_ minus the bias; ARD: weights with
 λ < threshold_lambda).
+
+Online section (chapter 3's per-step costs; an RL run makes 250,000 of each): µs per
+``OnlineRVM.partial_fit(x, y, refresh_targets=True)`` and per
+``MultiOutputRVM.partial_fit(x, y, output=k, refresh_targets=True)`` (K = 3) with buffer 10,
+streaming 2-D inputs t = sin(5 x₁) + x₂ + N(0, 0.1²) on [0, 1]² (RBF γ = 1 on the
+bounds-standardised inputs: ~10-15 RVs + 10 buffered), and per ``predict`` of 1 and 3 rows.
+Times are process CPU time (robust to other processes on a shared machine; best of 3) with
+the wall time next to it; the load average is printed. The first pass includes loading
+numba's cache (or compiling, ~15 s, after sbrl/fa/rvm.py changed) and is excluded.
 """
 
 from __future__ import annotations
@@ -37,7 +48,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from sbrl.fa import RVM  # noqa: E402
+from sbrl.fa import RVM, MultiOutputRVM, OnlineRVM  # noqa: E402
+from sbrl.fa import rvm as rvm_core  # noqa: E402
 from sbrl.kernels import RBFKernel  # noqa: E402
 
 GAMMA = 0.1
@@ -96,12 +108,82 @@ def fit_ard(X, y, Xt):
 METHODS = [("sbrl.RVM", fit_sbrl, None), ("EMRVR", fit_emrvr, None), ("ARDRegression", fit_ard, 300)]
 
 
+def _clock(fn, repeats=3):
+    """(best CPU µs, wall µs of that pass) of fn() -> number of calls made."""
+    best = None
+    for _ in range(repeats):
+        c0, w0 = time.process_time(), time.perf_counter()
+        n = fn()
+        c, w = (time.process_time() - c0) / n * 1e6, (time.perf_counter() - w0) / n * 1e6
+        if best is None or c < best[0]:
+            best = (c, w)
+    return best
+
+
+def online_section(n_samples, seed):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(size=(n_samples, 2))
+    y = np.sin(5 * X[:, 0]) + X[:, 1] + 0.1 * rng.standard_normal(n_samples)
+    kw = dict(gamma=1.0, bounds=[[0.0, 0.0], [1.0, 1.0]], buffer_size=10)
+    models = {}
+
+    def stream_online():
+        m = models["online"] = OnlineRVM(**kw)
+        for i in range(n_samples):
+            m.partial_fit(X[i : i + 1], y[i : i + 1], refresh_targets=True)
+        return n_samples
+
+    def stream_multi():
+        m = models["multi"] = MultiOutputRVM(n_outputs=3, **kw)
+        for i in range(n_samples):
+            m.partial_fit(X[i : i + 1], y[i : i + 1], output=i % 3, refresh_targets=True)
+        return n_samples
+
+    OnlineRVM(**kw).partial_fit(X[:2], y[:2], refresh_targets=True)  # load / compile numba once
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print()
+    print(f"# online RVMs: {n_samples} samples, buffer 10, refresh_targets=True; compiled loop: {rvm_core.USE_COMPILED}; "
+          f"load average {load:.2f} on {os.cpu_count()} CPUs")
+    print()
+    print("| operation                                        | CPU µs | wall µs | model")
+    print("|:-------------------------------------------------|-------:|--------:|:------")
+    c, w = _clock(stream_online)
+    m = models["online"]
+    print(f"| OnlineRVM.partial_fit (1 row)                    | {c:6.0f} | {w:7.0f} | "
+          f"{len(m.relevance_vectors_)} RVs + {len(m.buffer_)} buffered, {m.n_iter_} it at the end")
+    c, w = _clock(stream_multi)
+    mm = models["multi"]
+    print(f"| MultiOutputRVM.partial_fit(output=k) (1 row)     | {c:6.0f} | {w:7.0f} | "
+          f"RVs per output {[len(r) for r in mm.relevance_vectors_]}")
+    batch = RVM(gamma=1.0, bounds=kw["bounds"]).fit(X[:300], y[:300])
+    for name, est in (("OnlineRVM", m), ("MultiOutputRVM (K=3)", mm), ("RVM (N=300)", batch)):
+        for rows in (1, 3):
+            xq = X[:rows].copy()
+            for std in (False, True):
+                def call(est=est, xq=xq, std=std, n=5000):
+                    for _ in range(n):
+                        est.predict(xq, return_std=std)
+                    return n
+                c, w = _clock(call)
+                label = f"{name}.predict({rows} row{'s' if rows > 1 else ''}{', return_std' if std else ''})"
+                print(f"| {label:48s} | {c:6.1f} | {w:7.1f} | {est.n_relevance_vectors_} RVs")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 300, 1000, 3000])
     ap.add_argument("--budget", type=float, default=120.0, help="skip a fit predicted to take longer (s)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--online-samples", type=int, default=2000, help="samples streamed in the online section")
+    ap.add_argument("--sections", nargs="+", choices=["batch", "online"], default=["batch", "online"])
     args = ap.parse_args(argv)
+    if "batch" in args.sections:
+        batch_section(args)
+    if "online" in args.sections:
+        online_section(args.online_samples, args.seed)
+
+
+def batch_section(args):
 
     try:
         import sklearn_rvm  # noqa: F401

@@ -249,3 +249,124 @@ def test_multi_output_validation():
         MultiOutputRVM().partial_fit(X, Y[:, 0], output=0)
     with pytest.raises(ValueError, match="Y contains NaN or inf"):
         MultiOutputRVM().fit(X, np.where(Y > 0.5, np.nan, Y))
+
+
+# ---------------------------------------------------------------------------------------
+# speed paths: the compiled loop, the kernel and validation shortcuts compute the same
+# ---------------------------------------------------------------------------------------
+import contextlib  # noqa: E402
+
+from sbrl.fa import rvm as core  # noqa: E402
+
+
+@pytest.fixture
+def numpy_core(monkeypatch):
+    """Run the online RVM on the numpy SequentialSparseBayes instead of the compiled loop."""
+    monkeypatch.setattr(core, "USE_COMPILED", False)
+
+
+def _random_problem(rng):
+    """A small online-sized problem with a random warm start (as an OnlineRVM builds it)."""
+    n = int(rng.integers(2, 40))
+    X = rng.uniform(-10, 10, size=(n, 1))
+    y = np.sinc(X[:, 0] / np.pi) + 0.1 * rng.standard_normal(n)
+    Phi = RBFKernel(float(rng.choice([0.1, 1.0])))(X)
+    if rng.random() < 0.3:
+        Phi = np.hstack([Phi, np.ones((n, 1))])
+    k = int(rng.integers(0, min(n, 8)))
+    active = np.sort(rng.choice(n, size=k, replace=False))
+    alpha = rng.uniform(0.1, 10.0, size=k)
+    limits = core.beta_limits(y)
+    beta = float(np.clip(core.initial_beta(y), *limits))
+    extra = float(rng.integers(0, 5))
+    return dict(Phi=Phi, t=y, beta=beta, active=active, alpha=alpha, limits=limits, extra_n=extra,
+                extra_rss=0.01 * extra, beta_schedule=bool(rng.random() < 0.5))
+
+
+@pytest.mark.skipif(not core.USE_COMPILED, reason="numba is not installed")
+def test_compiled_loop_is_the_numpy_algorithm():
+    """fit_single (numba) takes the same actions as SequentialSparseBayes + maximise_evidence
+    and gives the same fit to rounding."""
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        p = _random_problem(rng)
+        a = core._fit_single_numpy(p["Phi"], p["t"], p["beta"], p["active"], p["alpha"], p["limits"], p["extra_n"],
+                                   p["extra_rss"], 100, 1e-5, True, p["beta_schedule"])
+        b = core.fit_single(max_iter=100, tol=1e-5, fit_beta=True, **p)
+        np.testing.assert_array_equal(a.act, b.act)
+        assert a.n_iter == b.n_iter
+        np.testing.assert_allclose(p["Phi"][:, b.act] @ b.mu, p["Phi"][:, a.act] @ a.mu, rtol=0, atol=1e-7)
+        np.testing.assert_allclose(b.residuals, a.residuals, rtol=0, atol=1e-7)
+        assert b.log_evidence == pytest.approx(a.log_evidence, rel=1e-8, abs=1e-8)
+        assert b.beta == pytest.approx(a.beta, rel=1e-7)
+
+
+@pytest.mark.skipif(not core.USE_COMPILED, reason="numba is not installed")
+@pytest.mark.parametrize("l", [0, 5, 25])
+def test_compiled_stream_equals_the_numpy_stream(l, monkeypatch):
+    X, y = sorted_sinc(7)
+    order = np.random.default_rng(7).permutation(len(X))
+    X, y = X[order], y[order]
+    runs = []
+    for compiled in (True, False):
+        monkeypatch.setattr(core, "USE_COMPILED", compiled)
+        m, trace = OnlineRVM(buffer_size=l, gamma=GAMMA, bias=bool(l == 5)), []
+        for i in range(len(X)):
+            m.partial_fit(X[i : i + 1], y[i : i + 1])
+            trace.append((len(m.relevance_vectors_), m.n_iter_, m.predict(X_TEST)))
+        runs.append(trace)
+    for (k1, it1, p1), (k2, it2, p2) in zip(*runs):
+        assert (k1, it1) == (k2, it2)
+        np.testing.assert_allclose(p1, p2, rtol=0, atol=1e-8)
+
+
+def test_numpy_fallback_streams(numpy_core):
+    assert not isinstance(core.fit_context(), contextlib.nullcontext)  # one BLAS thread instead
+    X, y = sorted_sinc(8, n=30)
+    m = stream(OnlineRVM(buffer_size=5, gamma=GAMMA), X, y)
+    m.partial_fit(X[:3], y[:3] + 1.0, refresh_targets=True)
+    assert 0 < len(m.relevance_vectors_) <= len(m.stored_X_) <= len(m.relevance_vectors_) + 5
+
+
+@pytest.mark.parametrize("bias", [False, True])
+def test_refreshed_targets_are_the_predictions_bit_for_bit(bias):
+    X, y = sorted_sinc(9, n=40)
+    m = stream(OnlineRVM(buffer_size=6, gamma=GAMMA, bias=bias), X, y)
+    m._refresh_targets()
+    np.testing.assert_array_equal(m.stored_t_, m.predict(m.stored_X_))
+
+
+@pytest.mark.parametrize("bias", [False, True])
+def test_multi_output_predict_is_each_outputs_predict(bias):
+    X, Y = two_curves(6)
+    m = MultiOutputRVM(n_outputs=3, buffer_size=4, gamma=GAMMA, bias=bias)
+    for i in range(60):
+        m.partial_fit(X[i : i + 1], Y[i : i + 1, i % 2], output=i % 2)  # output 2 never learns
+    for Xq in (X_TEST, X_TEST[:1], X_TEST[:3]):
+        mean, std = m.predict(Xq, return_std=True)
+        np.testing.assert_array_equal(mean, m.predict(Xq))
+        for k, est in enumerate(m.estimators_):
+            mk, sk = est.predict(Xq, return_std=True)
+            np.testing.assert_array_equal(mean[:, k], mk)
+            np.testing.assert_array_equal(std[:, k], sk)
+    np.testing.assert_array_equal(m.predict(X_TEST[:2])[:, 2], 0.0)
+
+
+def test_small_predict_fast_path_keeps_inputs_and_errors():
+    X, y = sorted_sinc(10, n=40)
+    m = stream(OnlineRVM(buffer_size=3, gamma=GAMMA, bounds=([-10.0], [10.0])), X, y)
+    x = np.array([[0.5], [-3.0]])
+    ref = m.predict(x)
+    np.testing.assert_array_equal(ref, m.kernel_(x, m.relevance_vectors_) @ m.coef_)
+    for same in (np.asfortranarray(x), x.tolist(), x.astype(np.float32).astype(float), np.array([[0.5, 9], [-3.0, 9]])[:, :1]):
+        np.testing.assert_array_equal(m.predict(same), ref)
+    np.testing.assert_array_equal(m.predict(np.array([[1], [2]])), m.predict(np.array([[1.0], [2.0]])))
+    with pytest.raises(ValueError, match="X contains NaN or inf"):
+        m.predict(np.array([[np.nan]]))
+    with pytest.raises(ValueError, match="X has 2 features, but OnlineRVM is expecting 1"):
+        m.predict(np.zeros((1, 2)))
+    with pytest.raises(ValueError, match="must be 2-D"):
+        m.predict(np.zeros(1))
+    with pytest.raises(ValueError, match="y contains NaN or inf"):
+        m.partial_fit(np.zeros((1, 1)), [float("nan")])
+    assert x.tolist() == [[0.5], [-3.0]]  # inputs untouched

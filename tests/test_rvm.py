@@ -425,3 +425,50 @@ def test_npz_snapshot_round_trip(tmp_path, make):
     np.testing.assert_array_equal(load_npz(tmp_path / "again.npz").predict(X_TEST), mean)
     with pytest.raises(ValueError, match="snapshot"):
         OnlineRVM.load_npz(path)
+
+
+# ---------------------------------------------------------------------------------------
+# speed paths compute what the plain numpy code computes, bit for bit
+# ---------------------------------------------------------------------------------------
+def test_target_moments_are_numpys():
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 7, 8, 9, 31, 128, 129, 1000):
+        t = rng.uniform(-3, 5) + rng.uniform(0.01, 10) * rng.standard_normal(n)
+        assert core._mean_square_and_var(t) == (float(np.mean(t * t)), float(np.var(t)))
+    assert core._mean_square_and_var(np.zeros(0)) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 7, 8, 11])
+@pytest.mark.parametrize("bounded", [False, True])
+def test_fast_rbf_is_the_kernel_bit_for_bit(d, bounded):
+    from sbrl.fa._base import rbf_normalised_matrix, rbf_parts
+
+    rng = np.random.default_rng(d)
+    kern = RBFKernel(0.37, bounds=([-2.0] * d, [3.0] * d) if bounded else None)
+    X, Y = rng.uniform(-2, 3, size=(5, d)), rng.uniform(-2, 3, size=(13, d))
+    parts = rbf_parts(object.__new__(RVM), kern)
+    K = rbf_normalised_matrix(parts.normalise(X), parts.normalise(Y), parts.neg_gamma)
+    np.testing.assert_array_equal(K, kern(X, Y))
+
+
+def test_single_threaded_blas_restores_thread_counts():
+    from threadpoolctl import threadpool_info
+
+    from sbrl.fa._base import single_threaded_blas
+
+    before = [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+    with single_threaded_blas():
+        with single_threaded_blas():
+            assert all(lib["num_threads"] == 1 for lib in threadpool_info() if lib["user_api"] == "blas")
+    assert [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"] == before
+
+
+def test_predict_leaves_the_estimator_unchanged_and_follows_refits(sinc_fit):
+    X, y, m = sinc_fit
+    state = dict(m.__dict__)
+    m.predict(X[:2])
+    assert m.__dict__.keys() == state.keys() and all(m.__dict__[k] is v for k, v in state.items())
+    other = RVM(gamma=GAMMA).fit(X, y)
+    before = other.predict(X_TEST)
+    other.fit(X, -y)  # new relevance vectors: cached normalised ones must not be reused
+    np.testing.assert_allclose(other.predict(X_TEST), -before, atol=1e-9)

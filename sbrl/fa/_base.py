@@ -4,30 +4,61 @@ for action search (eq. 5.1), and ``.npz`` snapshots (arrays + a JSON string, nev
 from __future__ import annotations
 
 import json
+import weakref
 from typing import Any, Dict, Tuple
 
 import numpy as np
+from scipy.spatial.distance import cdist
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.exceptions import NotFittedError
 
-from ..kernels import Kernel, kernel_from_dict, make_kernel, to_builtin
+from ..kernels import Kernel, RBFKernel, kernel_from_dict, make_kernel, to_builtin
 from ._validation import check_X
 
 SNAPSHOT_FORMAT = 1
 
-_THREADPOOLS = None
+_BLAS_LIBS = None
+
+
+def _blas_libs():
+    global _BLAS_LIBS
+    if _BLAS_LIBS is None:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS_LIBS = list(ThreadpoolController().select(user_api="blas").lib_controllers)
+    return _BLAS_LIBS
+
+
+class _SingleThreadedBlas:
+    """Sets every BLAS library found (at first use) to one thread and restores the previous
+    counts on exit; nesting is fine. The same effect as threadpoolctl's
+    ``ThreadpoolController().limit(limits=1, user_api="blas")``, at ~2 µs instead of ~50 µs
+    per use (online fits enter it once per ``partial_fit``)."""
+
+    __slots__ = ("_saved",)
+
+    def __enter__(self):
+        saved = []
+        for lib in _blas_libs():
+            n = lib.get_num_threads()
+            saved.append((lib, n))
+            if n != 1:
+                lib.set_num_threads(1)
+        self._saved = saved
+        return self
+
+    def __exit__(self, *exc):
+        for lib, n in reversed(self._saved):
+            if n != 1:
+                lib.set_num_threads(n)
+        return False
 
 
 def single_threaded_blas():
     """Context manager limiting BLAS to one thread. The RVM's linear algebra is many small
     (M × M, M ≈ 10) operations, for which waking BLAS worker threads costs far more than
     it saves (about 4× slower on 2 cores)."""
-    global _THREADPOOLS
-    if _THREADPOOLS is None:
-        from threadpoolctl import ThreadpoolController
-
-        _THREADPOOLS = ThreadpoolController()
-    return _THREADPOOLS.limit(limits=1, user_api="blas")
+    return _SingleThreadedBlas()
 
 
 def resolve_kernel(est: Any) -> Kernel:
@@ -39,6 +70,63 @@ def resolve_kernel(est: Any) -> Kernel:
 def kernel_features(kernel: Kernel) -> Any:
     """Number of input features a kernel fixes through its bounds (None if it does not)."""
     return getattr(kernel, "n_features", None)
+
+
+class _RBFParts:
+    """An RBFKernel's standardisation and width, read once: ``offset``/``scale`` as
+    :meth:`RBFKernel.offset_scale` (None without bounds), ``neg_gamma`` = −γ."""
+
+    __slots__ = ("kernel", "gamma", "bounds", "offset", "scale", "neg_gamma", "n_features")
+
+    def __init__(self, kernel: RBFKernel):
+        kernel._check()
+        self.kernel, self.gamma, self.bounds = kernel, kernel.gamma, kernel.bounds
+        self.offset, self.scale = kernel.offset_scale()
+        self.neg_gamma = -float(kernel.gamma)
+        self.n_features = None if self.offset is None else self.offset.shape[0]
+
+    def normalise(self, X: np.ndarray) -> np.ndarray:
+        return X if self.offset is None else (X - self.offset) * self.scale
+
+
+#: Per-estimator caches of derived, read-only values (kept outside the estimators'
+#: ``__dict__``: scikit-learn requires predict to leave it unchanged, and clones, copies and
+#: snapshots should not carry them).
+_CACHES: "weakref.WeakKeyDictionary[Any, Dict[str, Any]]" = weakref.WeakKeyDictionary()
+
+
+def fast_cache(owner: Any) -> Dict[str, Any]:
+    cache = _CACHES.get(owner)
+    if cache is None:
+        cache = _CACHES[owner] = {}
+    return cache
+
+
+def rbf_parts(owner: Any, kernel: Any):
+    """The :class:`_RBFParts` of ``kernel`` if it is exactly an RBFKernel (cached for
+    ``owner`` and re-read if the kernel or its parameters change), else None."""
+    if type(kernel) is not RBFKernel:
+        return None
+    cache = fast_cache(owner)
+    parts = cache.get("rbf")
+    if parts is None or parts.kernel is not kernel or parts.gamma != kernel.gamma or parts.bounds is not kernel.bounds:
+        parts = cache["rbf"] = _RBFParts(kernel)
+    return parts
+
+
+def rbf_normalised_matrix(Xn: np.ndarray, Yn: np.ndarray, neg_gamma: float) -> np.ndarray:
+    """exp(−γ‖x̃ − ỹ‖²) for normalised rows: what RBFKernel.__call__ computes (cdist's
+    sequential sum of squares, then ``K *= −γ; exp``), without its per-call overhead. Below
+    8 features numpy's sum over the last axis is the same sequential sum, so the values are
+    bit for bit those of the kernel; from 8 on cdist itself is called."""
+    if Xn.shape[1] < 8:
+        D = Xn[:, None, :] - Yn[None, :, :]
+        D *= D
+        K = np.add.reduce(D, axis=2)
+    else:
+        K = cdist(Xn, Yn, "sqeuclidean")
+    K *= neg_gamma
+    return np.exp(K, out=K)
 
 
 class SnapshotMixin:
@@ -125,11 +213,48 @@ class BaseRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
                 f"This {type(self).__name__} instance is not fitted yet; call fit before predict."
             )
 
-    def _features(self, X: np.ndarray) -> np.ndarray:
-        """φ(x) = [k(x, x_1), ..., k(x, x_k), 1 (bias)] for each row: shape (n, k [+1])."""
-        Phi = self.kernel_(X, self.relevance_vectors_) if len(self.relevance_vectors_) else np.zeros((len(X), 0))
-        if self.bias:
-            Phi = np.hstack([Phi, np.ones((len(X), 1))])
+    def _rv_kernel_parts(self, X: np.ndarray):
+        """(RBF parts, normalised relevance vectors) when the fast RBF path applies to X,
+        else None. The normalised relevance vectors are cached while ``relevance_vectors_``
+        is the same array (fitted attributes are replaced, never modified in place)."""
+        rv = self.relevance_vectors_
+        parts = rbf_parts(self, self.kernel_)
+        if (
+            parts is None
+            or type(rv) is not np.ndarray
+            or X.ndim != 2
+            or rv.ndim != 2
+            or X.shape[1] != rv.shape[1]
+            or (parts.n_features is not None and X.shape[1] != parts.n_features)
+        ):
+            return None
+        cache = fast_cache(self)
+        rvn = cache.get("rv")
+        if rvn is None or rvn[0] is not rv or rvn[1] is not parts:
+            rvn = cache["rv"] = (rv, parts, parts.normalise(rv))
+        return parts, rvn[2]
+
+    def _rv_kernel(self, X: np.ndarray) -> np.ndarray:
+        """k(x, x_j) for every row of X and relevance vector x_j: shape (n, k). For an
+        RBFKernel through :func:`rbf_normalised_matrix` (the kernel's own values at a
+        fraction of its per-call cost)."""
+        fast = self._rv_kernel_parts(X)
+        if fast is None:
+            return self.kernel_(X, self.relevance_vectors_)
+        parts, rvn = fast
+        return rbf_normalised_matrix(parts.normalise(X), rvn, parts.neg_gamma)
+
+    def _features(self, X: np.ndarray, K: Any = None) -> np.ndarray:
+        """φ(x) = [k(x, x_1), ..., k(x, x_k), 1 (bias)] for each row: shape (n, k [+1]).
+        ``K``: the kernel part k(x, x_j) if already computed."""
+        k = len(self.relevance_vectors_)
+        if K is None:
+            K = self._rv_kernel(X) if k else np.zeros((len(X), 0))
+        if not self.bias:
+            return K
+        Phi = np.empty((len(X), k + 1))
+        Phi[:, :k] = K
+        Phi[:, k] = 1.0
         return Phi
 
     def _weights(self) -> np.ndarray:
@@ -139,8 +264,12 @@ class BaseRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         """Predictive mean f(x) = μᵀφ(x) (eq. 2.15) and, with ``return_std=True``, the
         predictive std sqrt(1/β + φ(x)ᵀ Σ φ(x)) (eq. 2.16). X must be 2-D (n, d)."""
         self._check_fitted()
-        X = check_X(X, n_features=getattr(self, "n_features_in_", None), estimator=self)
-        Phi = self._features(X)
+        X = check_X(X, n_features=getattr(self, "n_features_in_", None), estimator=self, copy=False)
+        return self._predict_checked(X, return_std)
+
+    def _predict_checked(self, X: np.ndarray, return_std: bool = False, K: Any = None):
+        """:meth:`predict` on an X that has passed ``check_X`` (``K`` as in _features)."""
+        Phi = self._features(X, K)
         mean = Phi @ self._weights()
         if not return_std:
             return mean

@@ -8,11 +8,21 @@ follows scikit-learn's (so its estimator checks recognise them).
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import Any, Optional
 
 import numpy as np
 from sklearn.exceptions import DataConversionWarning
+
+_F64 = np.dtype(np.float64)
+
+
+def _all_finite(a: np.ndarray) -> bool:
+    """np.isfinite(a).all(), faster for the few-element arrays of online use."""
+    if a.size <= 64:
+        return all(map(math.isfinite, a.ravel().tolist()))
+    return bool(np.isfinite(a).all())
 
 
 def _as_float(a: Any, name: str) -> np.ndarray:
@@ -33,9 +43,21 @@ def _as_float(a: Any, name: str) -> np.ndarray:
 
 
 def check_X(
-    X: Any, name: str = "X", n_features: Optional[int] = None, allow_empty: bool = False, estimator: Any = None
+    X: Any,
+    name: str = "X",
+    n_features: Optional[int] = None,
+    allow_empty: bool = False,
+    estimator: Any = None,
+    copy: bool = True,
 ) -> np.ndarray:
-    """A finite float array of shape (n, d); 1-D input is refused, as in scikit-learn."""
+    """A finite float array of shape (n, d); 1-D input is refused, as in scikit-learn.
+
+    The result is a copy unless ``copy=False`` (for callers that neither keep nor modify
+    it), in which case a valid float64 ndarray is returned as is."""
+    if type(X) is np.ndarray and X.dtype is _F64 and X.ndim == 2:  # fast path: valid already?
+        n, d = X.shape
+        if (n or allow_empty) and d and (n_features is None or d == n_features) and _all_finite(X):
+            return np.array(X) if copy else X
     X = _as_float(X, name)
     if X.ndim != 2:
         raise ValueError(
@@ -56,7 +78,14 @@ def check_X(
 
 def check_y(y: Any, n_samples: int, name: str = "y", x_name: str = "X") -> np.ndarray:
     """A finite float vector of shape (n_samples,). A column vector (n, 1) is accepted with
-    a DataConversionWarning, as in scikit-learn."""
+    a DataConversionWarning, as in scikit-learn. Always a new array."""
+    if type(y) is np.ndarray and y.dtype is _F64 and y.ndim == 1:  # fast paths: valid already?
+        if y.shape[0] == n_samples and _all_finite(y):
+            return np.array(y)
+    elif type(y) is list and len(y) == n_samples and all(isinstance(v, float) for v in y):
+        arr = np.array(y, dtype=float)
+        if _all_finite(arr):
+            return arr
     y = _as_float(y, name)
     if y.ndim == 2 and y.shape[1] == 1:
         warnings.warn(

@@ -26,21 +26,25 @@ Three ways to train:
 
 from __future__ import annotations
 
-from typing import Any, List, Optional
+import operator
+from typing import Any, List, NamedTuple, Optional
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import NotFittedError
 
-from ._base import SnapshotMixin, kernel_features, resolve_kernel, single_threaded_blas
+from ..kernels import make_kernel
+from ._base import SnapshotMixin, fast_cache, kernel_features, rbf_normalised_matrix, resolve_kernel, single_threaded_blas
 from ._validation import check_hyper, check_X, check_y, check_Y
 from .online import OnlineRVM
 from .rvm import (
     _DOC_COMMON,
     _DOC_SEQUENTIAL_STOP,
     SequentialSparseBayes,
+    SingleFit,
     _check_beta_init,
     beta_limits,
+    fit_context,
     maximise_evidence,
     normalise_columns,
 )
@@ -178,8 +182,9 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         updated, with its own β. ``refresh_targets`` replaces the stored targets of the
         updated outputs by their current predictions before each sample (Algorithm 1).
         """
-        kern = resolve_kernel(self)
-        X = check_X(X, n_features=getattr(self, "n_features_in_", None) or kernel_features(kern), estimator=self)
+        kern = make_kernel(self.kernel, self.gamma, self.bounds)  # validates kernel/gamma
+        n_features = getattr(self, "n_features_in_", None) or kernel_features(kern)
+        X = check_X(X, n_features=n_features, estimator=self, copy=False)
         if output is None:
             Y = check_Y(Y, X.shape[0], getattr(self, "n_outputs_", None) or self.n_outputs)
             self._prepare(Y.shape[1])
@@ -189,32 +194,29 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
             if isinstance(output, bool) or not isinstance(output, (int, np.integer)) or not 0 <= output < self.n_outputs_:
                 raise ValueError(f"output must be an integer in [0, {self.n_outputs_}) (got {output!r})")
             y = check_y(Y, X.shape[0])
-            Y = np.zeros((X.shape[0], self.n_outputs_))
-            Y[:, output] = y
             outputs = [int(output)]
         self.n_features_in_ = X.shape[1]
         shared = bool(self.share_beta) and len(outputs) > 1
         ests = [self.estimators_[k] for k in outputs]
         for est in ests:
             est._prepare()
-        with single_threaded_blas():
-            for x_row, y_row in zip(X, Y):
+        with single_threaded_blas() if shared else fit_context():
+            for i, x_row in enumerate(X):
                 if refresh_targets:
                     for est in ests:
                         est._refresh_targets()
-                states = [est._open(x_row, float(y_row[k])) for est, k in zip(ests, outputs)]
+                targets = [float(y[i])] if output is not None else [float(Y[i, k]) for k in outputs]
+                probs = [est._open(x_row, t) for est, t in zip(ests, targets)]
                 if shared:
+                    states = [est._state(p) for est, p in zip(ests, probs)]
                     self._shared_run(states)
-                    n_iters = [self._last_shared_iter] * len(states)
+                    for est, st in zip(ests, states):
+                        act, alpha, mu, sigma, post = st.result()
+                        residuals, n_iter = st.residuals(), self._last_shared_iter
+                        est._close(SingleFit(act, alpha, mu, sigma, st.beta, post.log_evidence, residuals, n_iter))
                 else:
-                    n_iters = []
-                    for st in states:
-                        n_iter, _, _ = maximise_evidence(
-                            [st], int(self.max_iter), float(self.tol), bool(self.fit_beta), record=False, beta_schedule=False
-                        )
-                        n_iters.append(n_iter)
-                for est, st, n_iter in zip(ests, states, n_iters):
-                    est._close(st, n_iter)
+                    for est, p in zip(ests, probs):
+                        est._close(est._solve(p))
         self.n_iter_ = max(est.n_iter_ for est in ests)
         return self
 
@@ -242,11 +244,88 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         """Means (n, K) and, with ``return_std``, predictive stds (n, K) (eq. 3.1: output k
         uses its own μ_k, Σ_k and β_k). Before any data: the prior (0, sqrt(1/β₀))."""
         self._check_ready()
-        X = check_X(X, n_features=getattr(self, "n_features_in_", None) or kernel_features(self.kernel_), estimator=self)
-        outs = [est.predict(X, return_std=return_std) for est in self.estimators_]
-        if not return_std:
-            return np.column_stack(outs)
-        return np.column_stack([m for m, _ in outs]), np.column_stack([s for _, s in outs])
+        X = check_X(
+            X, n_features=getattr(self, "n_features_in_", None) or kernel_features(self.kernel_), estimator=self, copy=False
+        )
+        n, K = X.shape[0], len(self.estimators_)
+        mean = np.empty((n, K))
+        std = np.empty((n, K)) if return_std else None
+        plan = self._fast_plan()
+        if plan is None or X.shape[1] != plan.d:
+            for k, est in enumerate(self.estimators_):
+                out = est._predict_checked(X, return_std)
+                if return_std:
+                    mean[:, k], std[:, k] = out
+                else:
+                    mean[:, k] = out
+            return (mean, std) if return_std else mean
+        # one kernel matrix to all outputs' relevance vectors, split into the outputs' blocks
+        Kall = rbf_normalised_matrix(plan.parts.normalise(X), plan.R, plan.parts.neg_gamma)
+        for k, (est, block) in enumerate(zip(self.estimators_, plan.blocks)):
+            if block is None:  # no relevance vectors (or no data): the output's own path
+                out = est._predict_checked(X, return_std)
+            else:
+                a, b, w, bias = block
+                Kb = Kall[:, a:b] if n == 1 else np.ascontiguousarray(Kall[:, a:b])
+                if return_std:
+                    out = est._predict_checked(X, True, Kb)
+                else:
+                    if bias:
+                        Phi = np.empty((n, b - a + 1))
+                        Phi[:, : b - a] = Kb
+                        Phi[:, b - a] = 1.0
+                        Kb = Phi
+                    mean[:, k] = Kb @ w
+                    continue
+            if return_std:
+                mean[:, k], std[:, k] = out
+            else:
+                mean[:, k] = out
+        return (mean, std) if return_std else mean
+
+    def _fast_plan(self) -> Optional["_PredictPlan"]:
+        """How to evaluate all outputs' kernels at once (None: output by output). With the
+        RBF kernel, which all outputs share, one kernel matrix to all outputs' relevance
+        vectors is evaluated and split into blocks: its entries are computed independently,
+        so each block is exactly the matrix the output would compute alone, and each mean is
+        the same product as in the output's own ``predict``. Cached while every output's
+        relevance vectors, weights and kernel are the same objects."""
+        sig = []
+        for est in self.estimators_:
+            d = est.__dict__
+            kern = d.get("kernel_")
+            sig += (d.get("beta_"), d.get("relevance_vectors_"), d.get("coef_"), d.get("intercept_"), kern,
+                    getattr(kern, "gamma", None), getattr(kern, "bounds", None))
+        cache = fast_cache(self)
+        entry = cache.get("plan")
+        if entry is None or len(entry[0]) != len(sig) or not all(map(operator.is_, entry[0], sig)):
+            entry = cache["plan"] = (sig, self._make_plan())
+        return entry[1]
+
+    def _make_plan(self) -> Optional["_PredictPlan"]:
+        fast, blocks, start = [], [], 0
+        for est in self.estimators_:
+            if not hasattr(est, "beta_") or not len(est.relevance_vectors_):
+                blocks.append(None)
+                continue
+            f = est._rv_kernel_parts(est.relevance_vectors_)
+            if f is None:
+                return None
+            k = f[1].shape[0]
+            fast.append(f)
+            blocks.append((start, start + k, est._weights(), bool(est.bias)))
+            start += k
+        if len(fast) < 2:
+            return None
+        p0 = fast[0][0]
+        for p, _ in fast:
+            if not (
+                p.neg_gamma == p0.neg_gamma
+                and (p.offset is None) == (p0.offset is None)
+                and (p0.offset is None or (np.array_equal(p.offset, p0.offset) and np.array_equal(p.scale, p0.scale)))
+            ):
+                return None
+        return _PredictPlan(p0, np.vstack([r for _, r in fast]), blocks, fast[0][1].shape[1])
 
     def predict_gradient(self, X: Any) -> np.ndarray:
         """∂f_k(x)/∂x for every row and output: shape (n, K, d)."""
@@ -318,3 +397,9 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         if hasattr(self, "estimators_"):
             self.kernel_ = resolve_kernel(self)
 
+
+class _PredictPlan(NamedTuple):
+    parts: Any  # the shared RBF parts
+    R: np.ndarray  # all outputs' normalised relevance vectors, stacked
+    blocks: list  # per output: (first column, last column + 1, weights, bias) or None
+    d: int  # input dimension

@@ -18,6 +18,13 @@ keeps only the samples that matter: the relevance vectors and, for boRVM, a buff
 
 Memory is therefore O((#RV + l)²), never O(N²) in the number of samples seen.
 
+Speed. One ``partial_fit`` row costs ≈ 0.1 ms with ~20 stored samples (an RL run does one per
+step): step 2 runs compiled (:func:`sbrl.fa.rvm.fit_single`, the same algorithm as the numpy
+:class:`~sbrl.fa.rvm.SequentialSparseBayes`, equal to rounding), the targets refresh reads
+k(x_j, x_r) off ``gram_`` instead of evaluating the kernel, and an RBF kernel is evaluated
+without the generic kernel's per-call overhead (same values). Fits of several outputs sharing
+β (:class:`sbrl.fa.MultiOutputRVM`) use the numpy version.
+
 The posterior (μ, Σ) reported after a sample is the one fitted on the stored samples
 *including* the new one, before the decremental step forgets samples: forgetting a sample
 changes what is kept, not what was learned from it.
@@ -35,13 +42,24 @@ extra memory.
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from ._base import BaseRVM, kernel_features, resolve_kernel, single_threaded_blas
+from ..kernels import RBFKernel
+from ._base import BaseRVM, fast_cache, kernel_features, rbf_normalised_matrix, rbf_parts, resolve_kernel
 from ._validation import check_hyper, check_X, check_y
-from .rvm import _DOC_COMMON, _DOC_SEQUENTIAL_STOP, SequentialSparseBayes, _store_solution, beta_limits, initial_beta, maximise_evidence
+from .rvm import (
+    _DOC_COMMON,
+    _DOC_SEQUENTIAL_STOP,
+    SequentialSparseBayes,
+    SingleFit,
+    _store_solution,
+    beta_limits,
+    fit_context,
+    fit_single,
+    initial_beta,
+)
 
 __all__ = ["OnlineRVM"]
 
@@ -137,17 +155,13 @@ class OnlineRVM(BaseRVM):
         "t_RV = Q(X_RV)": old TD targets go stale as Q improves); done before each row.
         """
         self._prepare()
-        X = check_X(X, n_features=self.n_features_in_, estimator=self)
+        X = check_X(X, n_features=self.n_features_in_, estimator=self, copy=False)
         y = check_y(y, X.shape[0])
-        with single_threaded_blas():
+        with fit_context():
             for x_row, t_row in zip(X, y):
                 if refresh_targets:
                     self._refresh_targets()
-                st = self._open(x_row, float(t_row))
-                n_iter, _, _ = maximise_evidence(
-                    [st], int(self.max_iter), float(self.tol), fit_beta=bool(self.fit_beta), record=False, beta_schedule=False
-                )
-                self._close(st, n_iter)
+                self._close(self._solve(self._open(x_row, float(t_row))))
         return self
 
     def predict(self, X: Any, return_std: bool = False):
@@ -155,11 +169,16 @@ class OnlineRVM(BaseRVM):
         any data."""
         if not hasattr(self, "beta_"):
             X = check_X(X, n_features=getattr(self, "n_features_in_", None) or self._kernel_dims(), estimator=self)
+            return self._predict_checked(X, return_std)
+        return super().predict(X, return_std=return_std)
+
+    def _predict_checked(self, X: np.ndarray, return_std: bool = False, K: Any = None):
+        if not hasattr(self, "beta_"):
             mean = np.zeros(X.shape[0])
             if not return_std:
                 return mean
             return mean, np.full(X.shape[0], np.sqrt(1.0 / self._prior_beta()))
-        return super().predict(X, return_std=return_std)
+        return super()._predict_checked(X, return_std, K)
 
     def predict_gradient(self, X: Any) -> np.ndarray:
         if not hasattr(self, "beta_"):
@@ -183,10 +202,16 @@ class OnlineRVM(BaseRVM):
 
     def _prepare(self) -> None:
         """Validate hyperparameters and create the empty memory on first use."""
-        check_hyper(self)
-        l = self.buffer_size
-        if isinstance(l, bool) or not isinstance(l, (int, np.integer)) or l < 0:
-            raise ValueError(f"buffer_size must be an integer >= 0 (got {l!r})")
+        hyper = (self.max_iter, self.tol, self.bias, self.beta_init, self.buffer_size)
+        cache = fast_cache(self)
+        checked = cache.get("hyper")
+        if checked is None or any(a is not b for a, b in zip(hyper, checked)):
+            # validated once per set of values (partial_fit runs once per RL step)
+            check_hyper(self)
+            l = self.buffer_size
+            if isinstance(l, bool) or not isinstance(l, (int, np.integer)) or l < 0:
+                raise ValueError(f"buffer_size must be an integer >= 0 (got {l!r})")
+            cache["hyper"] = hyper
         if not hasattr(self, "stored_X_"):
             self.kernel_ = resolve_kernel(self)
             self.n_features_in_ = kernel_features(self.kernel_)
@@ -203,36 +228,72 @@ class OnlineRVM(BaseRVM):
             self.kernel_ = resolve_kernel(self)
 
     def _refresh_targets(self) -> None:
+        """stored_t_ ← the current predictive mean at the stored inputs. The kernel values
+        k(x_j, x_r) between stored samples and RVs are the columns of ``gram_`` of the RVs
+        (the RVs are stored samples; kernels are symmetric), so no kernel is evaluated: the
+        result is ``predict``'s (bit for bit with an RBF kernel)."""
         if hasattr(self, "beta_") and len(self.stored_X_):
-            self.stored_t_ = self.predict(self.stored_X_)
+            rv = np.isfinite(self.stored_alpha_)
+            n, k = len(rv), len(self.coef_)
+            if int(rv.sum()) != k:  # pragma: no cover - a store not written by this class
+                self.stored_t_ = self.predict(self.stored_X_)
+                return
+            K = np.empty((n, k + 1 if self.bias else k))  # C order, as the kernel's matrix
+            K[:, :k] = self.gram_[:, rv]
+            if self.bias:
+                K[:, k] = 1.0
+            self.stored_t_ = K @ self._weights()
 
-    def _open(self, x: np.ndarray, t: float) -> SequentialSparseBayes:
-        """Incremental step: store (x, t), grow the kernel matrix, build the warm-started
-        sequential state on the stored samples."""
+    def _kernel_column(self, x: np.ndarray) -> np.ndarray:
+        """k(x_j, x) for every stored x_j (as ``kernel_(stored_X_, x[None, :])[:, 0]``)."""
+        parts = rbf_parts(self, self.kernel_)
+        if parts is None or (parts.n_features is not None and parts.n_features != x.shape[0]):
+            return self.kernel_(self.stored_X_, x[None, :])[:, 0]
+        return rbf_normalised_matrix(parts.normalise(self.stored_X_), parts.normalise(x[None, :]), parts.neg_gamma)[:, 0]
+
+    def _open(self, x: np.ndarray, t: float) -> "_Problem":
+        """Incremental step: store (x, t), grow the kernel matrix; return the warm-started
+        problem on the stored samples (candidates: every stored sample, then the bias)."""
         if self.n_features_in_ is None:
             self.n_features_in_ = x.shape[0]
             self.stored_X_ = np.zeros((0, x.shape[0]))
         n = len(self.stored_t_)
-        k_new = self.kernel_(self.stored_X_, x[None, :])[:, 0] if n else np.zeros(0)
-        k_nn = float(self.kernel_.diag(x[None, :])[0])
-        G = np.empty((n + 1, n + 1))
-        G[:n, :n] = self.gram_
-        G[:n, n] = G[n, :n] = k_new
-        G[n, n] = k_nn
-        self.gram_ = G
-        self.stored_X_ = np.vstack([self.stored_X_, x[None, :]])
-        self.stored_t_ = np.append(self.stored_t_, t)
-        self.stored_alpha_ = np.append(self.stored_alpha_, np.inf)
+        bias = bool(self.bias)
+        if type(self.kernel_) is RBFKernel:
+            k_nn = 1.0  # RBFKernel.diag
+        else:
+            k_nn = float(self.kernel_.diag(x[None, :])[0])
+        # Φ = [G | 1]: the grown kernel matrix G (n+1, n+1), then the bias column
+        Phi = np.empty((n + 1, n + 1 + bias))
+        if n:
+            k_new = self._kernel_column(x)
+            Phi[:n, :n] = self.gram_
+            Phi[:n, n] = k_new
+            Phi[n, :n] = k_new
+        Phi[n, n] = k_nn
+        if bias:
+            Phi[:, n + 1] = 1.0
+            self.gram_ = Phi[:, : n + 1]
+        else:
+            self.gram_ = Phi
+        X_new = np.empty((n + 1, x.shape[0]))
+        X_new[:n] = self.stored_X_
+        X_new[n] = x
+        self.stored_X_ = X_new
+        t_all = np.empty(n + 1)
+        t_all[:n] = self.stored_t_
+        t_all[n] = t
+        self.stored_t_ = t_all
+        a_all = np.empty(n + 1)
+        a_all[:n] = self.stored_alpha_
+        a_all[n] = np.inf
+        self.stored_alpha_ = a_all
         self.n_samples_seen_ += 1
-        Phi = G
-        if self.bias:
-            Phi = np.hstack([G, np.ones((n + 1, 1))])
-        active = list(np.flatnonzero(np.isfinite(self.stored_alpha_)))
-        alpha = list(self.stored_alpha_[active])
-        if self.bias and np.isfinite(self.intercept_alpha_):
-            active.append(n + 1)
-            alpha.append(self.intercept_alpha_)
-        t_all = self.stored_t_
+        active = np.flatnonzero(np.isfinite(a_all))
+        alpha = a_all[active]
+        if bias and np.isfinite(self.intercept_alpha_):
+            active = np.append(active, n + 1)
+            alpha = np.append(alpha, self.intercept_alpha_)
         if hasattr(self, "beta_"):
             beta = self.beta_
         elif self.beta_init is not None:
@@ -240,39 +301,54 @@ class OnlineRVM(BaseRVM):
         else:
             beta = initial_beta(t_all)
         lo, hi = beta_limits(t_all)
-        beta = float(np.clip(beta, lo, hi))
-        st = SequentialSparseBayes(Phi, t_all, beta, active=active, alpha=np.asarray(alpha), beta_limits=(lo, hi))
-        st.extra_n, st.extra_rss = float(self.forgotten_n_), float(self.forgotten_rss_)
+        beta = min(max(float(beta), lo), hi)  # np.clip
+        return _Problem(Phi, t_all, beta, active, alpha, (lo, hi), float(self.forgotten_n_), float(self.forgotten_rss_))
+
+    def _state(self, prob: "_Problem") -> SequentialSparseBayes:
+        """The problem as a state of the numpy algorithm (for fits of several states)."""
+        st = SequentialSparseBayes(
+            prob.Phi, prob.t, prob.beta, active=prob.active, alpha=prob.alpha, beta_limits=prob.limits
+        )
+        st.extra_n, st.extra_rss = prob.extra_n, prob.extra_rss
         return st
 
-    def _close(self, st: SequentialSparseBayes, n_iter: int) -> None:
-        """Read the fitted model off the state, then the decremental step."""
+    def _solve(self, prob: "_Problem") -> SingleFit:
+        """Run the sequential algorithm on one sample's problem (compiled when available)."""
+        return fit_single(
+            prob.Phi, prob.t, prob.beta, prob.active, prob.alpha, prob.limits, prob.extra_n, prob.extra_rss,
+            int(self.max_iter), float(self.tol), bool(self.fit_beta), beta_schedule=False,
+        )
+
+    def _close(self, fit: SingleFit) -> None:
+        """Read the fitted model off the fit, then the decremental step."""
         n = len(self.stored_t_)
-        act, alpha, mu, sigma, post = st.result()
-        residuals = st.residuals()
-        _store_solution(self, self.stored_X_, act, alpha, mu, sigma, n)
-        self.beta_ = st.beta
-        self.n_iter_ = n_iter
-        self.log_marginal_likelihood_ = post.log_evidence
-        self.scores_ = np.asarray([post.log_evidence])
+        act, alpha = fit.act, fit.alpha
+        _store_solution(self, self.stored_X_, act, alpha, fit.mu, fit.sigma, n)
+        self.beta_ = fit.beta
+        self.n_iter_ = fit.n_iter
+        self.log_marginal_likelihood_ = fit.log_evidence
+        self.scores_ = np.asarray([fit.log_evidence])
         new_alpha = np.full(n, np.inf)
         kmask = act < n
         new_alpha[act[kmask]] = alpha[kmask]
         self.stored_alpha_ = new_alpha
         # -- decremental step ------------------------------------------------------------
-        keep = self._select_buffer(np.isfinite(new_alpha))
-        if not np.all(keep):
+        rv = np.isfinite(new_alpha)
+        keep = self._select_buffer(rv)
+        if not keep.all():
             # the forgotten samples' residuals under the model just fitted keep informing β
             gone = ~keep
-            r = residuals[gone]
+            r = fit.residuals[gone]
             self.forgotten_n_ += int(gone.sum())
             self.forgotten_rss_ += float(r @ r)
             idx = np.flatnonzero(keep)
             self.gram_ = self.gram_[np.ix_(idx, idx)]
             self.stored_X_ = self.stored_X_[idx]
             self.stored_t_ = self.stored_t_[idx]
-            self.stored_alpha_ = self.stored_alpha_[idx]
-        rv = np.isfinite(self.stored_alpha_)
+            self.stored_alpha_ = new_alpha[idx]
+            rv = rv[idx]
+        elif self.bias:
+            self.gram_ = np.ascontiguousarray(self.gram_)
         # relevance_indices_ would index a store that keeps changing: not kept online
         self.__dict__.pop("relevance_indices_", None)
         self.buffer_ = self.stored_X_[~rv]
@@ -312,17 +388,32 @@ class OnlineRVM(BaseRVM):
         """Which stored samples to keep: all RVs, and at most ``buffer_size`` others. While
         too many candidates remain, drop the one closest to the RVs (largest kernel value to
         its nearest RV, section 3.1.1); with no RVs, drop the oldest."""
-        keep = np.ones(len(rv), dtype=bool)
-        cand = list(np.flatnonzero(~rv))
+        cand = np.flatnonzero(~rv)
         excess = len(cand) - int(self.buffer_size)
         if excess <= 0:
-            return keep
-        if np.any(rv):
-            closeness = self.gram_[np.ix_(cand, np.flatnonzero(rv))].max(axis=1)
+            return np.ones(len(rv), dtype=bool)
+        if rv.any():
+            closeness = self.gram_[cand][:, rv].max(axis=1)
             # dropping one candidate does not change the others' closeness to the RVs, so
             # "repeatedly drop the closest" = drop the `excess` closest (stable: older first)
             order = np.argsort(-closeness, kind="stable")[:excess]
         else:
             order = np.arange(excess)
-        keep[np.asarray(cand)[order]] = False
+        keep = np.ones(len(rv), dtype=bool)
+        keep[cand[order]] = False
         return keep
+
+
+class _Problem(NamedTuple):
+    """One sample's fit: candidates Φ (stored samples' kernel columns, then the bias), the
+    stored targets, the warm start (β, in-model candidates and their α in raw units), the β
+    limits and the forgotten samples' count and residual sum of squares."""
+
+    Phi: np.ndarray
+    t: np.ndarray
+    beta: float
+    active: np.ndarray
+    alpha: np.ndarray
+    limits: Tuple[float, float]
+    extra_n: float
+    extra_rss: float

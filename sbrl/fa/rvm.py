@@ -40,10 +40,15 @@ so an iteration costs O(M_cand · M). After every β change the statistics are r
 full from a Cholesky factor of Σ⁻¹ (O(M_cand · M²)), which also removes the drift of the
 rank-one updates. In-model s_m, q_m are always taken from the exact identities
 s_j = 1/Σ_jj − α_j and q_j = μ_j / Σ_jj, which avoid the cancellation in S_m at large β.
+
+The online RVM solves many tiny problems (a few dozen candidates, one per sample); for those
+:func:`fit_single` runs the same algorithm compiled with numba (see "Compiled single-state
+loop" below). The batch estimators use the numpy version.
 """
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from dataclasses import dataclass
 from typing import Any, List, Optional, Sequence, Tuple
 
@@ -79,6 +84,22 @@ ALPHA_CAP = 1e12
 # ======================================================================================
 # Numerical core
 # ======================================================================================
+_add = np.add.reduce
+
+
+def _mean_square_and_var(t: np.ndarray) -> Tuple[float, float]:
+    """(np.mean(t * t), np.var(t)), 0.0 for an empty t. For a 1-D array they are computed as
+    numpy computes them (sum, then divide: the same bits) without the per-call overhead of
+    np.mean / np.var, which dominates on the online RVM's few stored targets."""
+    n = t.size
+    if not n:
+        return 0.0, 0.0
+    if t.ndim != 1:
+        return float(np.mean(t * t)), float(np.var(t))
+    d = t - _add(t) / n
+    return float(_add(t * t) / n), float(_add(d * d) / n)
+
+
 def target_scale(t: np.ndarray) -> Tuple[float, float]:
     """(variance used for the β cap and initial β, mean square used for the β floor).
 
@@ -86,8 +107,7 @@ def target_scale(t: np.ndarray) -> Tuple[float, float]:
     large but finite β (an honest "almost no noise") instead of a division by zero.
     """
     t = np.asarray(t, dtype=float)
-    ms = float(np.mean(t * t)) if t.size else 0.0
-    var = float(np.var(t)) if t.size else 0.0
+    ms, var = _mean_square_and_var(t)
     var = max(var, 1e-12 * max(1.0, ms))
     return var, max(ms, var, 1e-12)
 
@@ -101,8 +121,7 @@ def initial_beta(t: np.ndarray) -> float:
     """β₀ = 1 / (0.1 · std(t))², the reference implementation's start. For a constant (or a
     single) target, whose std is 0, the root mean square takes the place of the std."""
     t = np.asarray(t, dtype=float)
-    var = float(np.var(t)) if t.size else 0.0
-    ms = float(np.mean(t * t)) if t.size else 0.0
+    ms, var = _mean_square_and_var(t)
     if var <= 1e-12 * max(1.0, ms):
         var = ms if ms > 0 else 1.0
     return 1.0 / (0.01 * var)
@@ -561,6 +580,586 @@ def maximise_evidence(
             converged = True
             break
     return n_iter, path, converged
+
+
+# ======================================================================================
+# Compiled single-state loop (online RVM)
+# ======================================================================================
+# The online RVM runs the algorithm above once per sample on a few dozen stored samples,
+# where the numpy version spends almost all its time in the Python overhead of hundreds of
+# tiny array operations per iteration (≈ 100 µs per iteration). ``fit_single`` runs the same
+# algorithm — the same actions and tie-breaking (np.argmax's first maximum), rank-one
+# updates, unreliable-basis refresh, β rule (MacKay, then EM, kept only if L does not fall)
+# and stopping rule as SequentialSparseBayes + maximise_evidence on one state — as one
+# numba-compiled function with explicit loops (≈ 1 µs per iteration; no BLAS: the matrices
+# are tiny), compiled with FMA contraction like the BLAS kernels numpy calls. (Accuracy
+# matters in the ill-conditioned regime below: on boRVM streams with refresh_targets, plain
+# loops, or loops with reassociated (vectorised) sums, blew up more often than numpy; with
+# FMA contraction only, the compiled and numpy streams' errors have the same distribution.)
+#
+# Only the floating-point summation order differs from the numpy/LAPACK version, so the two
+# agree to rounding, not bit for bit: on well-conditioned problems they take the same actions
+# and give the same fit to ~1e-12 (quantities that are themselves ill-determined, such as a
+# huge α or the β of an interpolating fit, to ~1e-8). Where the problem is ill-conditioned —
+# typically ``refresh_targets=True`` with a large buffer, when the stored targets are the
+# model's own predictions and cond(Σ⁻¹) reaches 1e15 — rounding decides between near-equal
+# actions and the two versions' streams part ways after a few dozen samples, as the numpy
+# version's would on another BLAS; their results are statistically the same (tests, and
+# the report of the change). Without numba the numpy version is used.
+try:  # pragma: no cover - numba is a dependency; the fallback keeps the numpy path usable
+    from numba import njit as _njit
+except ImportError:  # pragma: no cover
+    _njit = None
+
+#: ``fit_single`` is used when numba is importable (tests switch it off to compare).
+USE_COMPILED = _njit is not None
+
+
+def fit_context():
+    """The context for a run of :func:`fit_single`: nothing for the compiled loop (it calls
+    no BLAS), one BLAS thread for the numpy version."""
+    return nullcontext() if USE_COMPILED else single_threaded_blas()
+
+
+@dataclass
+class SingleFit:
+    """What a single-state fit leaves: the sorted in-model candidates with their α, μ, Σ in
+    raw units (as :meth:`SequentialSparseBayes.result`), β, the exact final evidence, the
+    residuals t − Φμ of every sample, and the number of iterations."""
+
+    act: np.ndarray
+    alpha: np.ndarray
+    mu: np.ndarray
+    sigma: np.ndarray
+    beta: float
+    log_evidence: float
+    residuals: np.ndarray
+    n_iter: int
+
+
+def _fit_single_numpy(Phi, t, beta, active, alpha, limits, extra_n, extra_rss, max_iter, tol, fit_beta, beta_schedule):
+    st = SequentialSparseBayes(Phi, t, beta, active=active, alpha=alpha, beta_limits=limits)
+    st.extra_n, st.extra_rss = float(extra_n), float(extra_rss)
+    n_iter, _, _ = maximise_evidence([st], max_iter, tol, fit_beta=fit_beta, record=False, beta_schedule=beta_schedule)
+    act, alpha_r, mu, sigma, post = st.result()
+    return SingleFit(act, alpha_r, mu, sigma, st.beta, post.log_evidence, st.residuals(), n_iter)
+
+
+def fit_single(
+    Phi: np.ndarray,
+    t: np.ndarray,
+    beta: float,
+    active: Sequence[int],
+    alpha: Sequence[float],
+    limits: Tuple[float, float],
+    extra_n: float = 0.0,
+    extra_rss: float = 0.0,
+    max_iter: int = 100,
+    tol: float = 1e-5,
+    fit_beta: bool = True,
+    beta_schedule: bool = False,
+) -> SingleFit:
+    """``maximise_evidence([SequentialSparseBayes(Phi, t, beta, active, alpha, limits)], ...)``
+    followed by ``result()`` and ``residuals()``, compiled (see the section comment). ``alpha``
+    is the warm start in raw units, one per ``active`` candidate."""
+    if not USE_COMPILED:
+        return _fit_single_numpy(
+            Phi, t, beta, active, alpha, limits, extra_n, extra_rss, max_iter, tol, fit_beta, beta_schedule
+        )
+    act = np.asarray(active, dtype=np.int64)
+    alpha = np.asarray(alpha, dtype=float)
+    if alpha.shape != act.shape:
+        raise ValueError("one α per initial basis is needed")
+    out = _nb_fit(
+        np.ascontiguousarray(Phi, dtype=float), np.ascontiguousarray(t, dtype=float), act, alpha, float(beta),
+        float(limits[0]), float(limits[1]), float(extra_n), float(extra_rss), int(max_iter), float(tol), bool(fit_beta),
+        bool(beta_schedule),
+    )
+    status, act, alpha_r, mu, sigma, beta, L, res, n_iter = out
+    if status != 0:  # pragma: no cover - see _cholesky_upper
+        raise LinAlgError("Σ⁻¹ is not positive definite even with jitter")
+    return SingleFit(act, alpha_r, mu, sigma, beta, L, res, int(n_iter))
+
+
+if _njit is not None:
+    _jit = _njit(cache=True, nogil=True, fastmath={"contract"})
+
+    @_jit
+    def _nb_cholesky(H, M, U):
+        """U upper with UᵀU = H[:M, :M] (the upper triangle of H is read); False if a pivot
+        is not positive (LAPACK dpotf2's test)."""
+        for j in range(M):
+            s = H[j, j]
+            for k in range(j):
+                s -= U[k, j] * U[k, j]
+            if not s > 0.0:
+                return False
+            d = np.sqrt(s)
+            U[j, j] = d
+            for i in range(j + 1, M):
+                s = H[j, i]
+                for k in range(j):
+                    s -= U[k, j] * U[k, i]
+                U[j, i] = s / d
+            for i in range(j):
+                U[j, i] = 0.0
+        return True
+
+    @_jit
+    def _nb_posterior(PhiT, t, B, PhiTt, act, alpha, M, beta, H, U, Uinv, sigma, mu):
+        """posterior() into U, Uinv, sigma, mu; returns (L, ok)."""
+        N = t.shape[0]
+        if M == 0:
+            rss = 0.0
+            for n in range(N):
+                rss += t[n] * t[n]
+            return 0.5 * (N * np.log(beta) - beta * rss - N * LOG_2PI), True
+        for i in range(M):
+            bi = act[i]
+            for j in range(M):
+                H[i, j] = beta * B[bi, j]
+            H[i, i] += alpha[i]
+        if not _nb_cholesky(H, M, U):
+            scale = 0.0
+            for i in range(M):
+                scale += abs(H[i, i])
+            scale /= M
+            if scale == 0.0:
+                scale = 1.0
+            ok = False
+            diag = np.empty(M)
+            for i in range(M):
+                diag[i] = H[i, i]
+            for ex in range(-12, 1):  # H + jitter · scale · I, as _cholesky_upper
+                jitter = (10.0**ex) * scale
+                for i in range(M):
+                    H[i, i] = diag[i] + jitter
+                ok = _nb_cholesky(H, M, U)
+                if ok:
+                    break
+            if not ok:
+                return 0.0, False
+        # U⁻¹ (upper), Σ = U⁻¹U⁻ᵀ
+        for j in range(M):
+            Uinv[j, j] = 1.0 / U[j, j]
+            for i in range(j - 1, -1, -1):
+                s = 0.0
+                for k in range(i + 1, j + 1):
+                    s += U[i, k] * Uinv[k, j]
+                Uinv[i, j] = -s / U[i, i]
+            for i in range(j + 1, M):
+                Uinv[i, j] = 0.0
+        log_det = 0.0
+        gamma_sum = 0.0
+        for i in range(M):
+            log_det += np.log(U[i, i])
+            for j in range(i, M):
+                s = 0.0
+                for k in range(j, M):
+                    s += Uinv[i, k] * Uinv[j, k]
+                sigma[i, j] = s
+                sigma[j, i] = s
+        for i in range(M):
+            s = 0.0
+            for j in range(M):
+                s += sigma[i, j] * PhiTt[act[j]]
+            mu[i] = beta * s
+        rss = 0.0
+        for n in range(N):
+            e = t[n]
+            for j in range(M):
+                e -= PhiT[act[j], n] * mu[j]
+            rss += e * e
+        amu = 0.0
+        log_alpha = 0.0
+        for i in range(M):
+            amu += alpha[i] * (mu[i] * mu[i])
+            log_alpha += np.log(alpha[i])
+        L = 0.5 * (N * np.log(beta) - beta * rss - amu + log_alpha - 2.0 * log_det - N * LOG_2PI)
+        return L, True
+
+    @_jit
+    def _nb_sq(B, PhiTt, M, Uinv, mu, beta, S, Q):
+        """S, Q of every candidate from a fresh posterior (SequentialSparseBayes.refresh)."""
+        Mc = PhiTt.shape[0]
+        for m in range(Mc):
+            w2 = 0.0
+            bq = 0.0
+            for j in range(M):
+                w = 0.0
+                for k in range(j + 1):
+                    w += B[m, k] * Uinv[k, j]
+                w2 += w * w
+                bq += B[m, j] * mu[j]
+            S[m] = beta - beta * beta * w2
+            Q[m] = beta * (PhiTt[m] - bq)
+
+    @_jit
+    def _nb_l(alpha, s, q):
+        return 0.5 * (np.log(alpha) - np.log(alpha + s) + q * q / (alpha + s))
+
+    @_jit
+    def _nb_extra(extra_n, extra_rss, beta):
+        if extra_n == 0.0:
+            return 0.0
+        return 0.5 * (extra_n * np.log(beta) - beta * extra_rss - extra_n * LOG_2PI)
+
+    @_jit
+    def _nb_fit(Phi, t, act0, alpha0, beta, lo, hi, extra_n, extra_rss, max_iter, tol, fit_beta, beta_schedule):
+        N, Mc = Phi.shape
+        # -- normalise_columns: unit-norm candidates, stored transposed (row m = φ_m)
+        PhiT = np.empty((Mc, N))
+        scale = np.empty(Mc)
+        usable = np.empty(Mc, dtype=np.bool_)
+        nmax = 0.0
+        for m in range(Mc):
+            s = 0.0
+            for n in range(N):
+                s += Phi[n, m] * Phi[n, m]
+            scale[m] = np.sqrt(s)
+            nmax = max(nmax, scale[m])
+        thr = 1e-12 * max(1.0, nmax)
+        for m in range(Mc):
+            usable[m] = scale[m] > thr
+            if not usable[m]:
+                scale[m] = 1.0
+            for n in range(N):
+                PhiT[m, n] = Phi[n, m] / scale[m]
+        PhiTt = np.empty(Mc)
+        for m in range(Mc):
+            s = 0.0
+            for n in range(N):
+                s += PhiT[m, n] * t[n]
+            PhiTt[m] = s
+        # -- state (capacity Mc): B = Φ_candᵀ Φ_in, α, μ, Σ of the in-model bases
+        M = act0.shape[0]
+        act = np.empty(Mc, dtype=np.int64)
+        alpha = np.empty(Mc)
+        mu = np.empty(Mc)
+        sigma = np.empty((Mc, Mc))
+        B = np.empty((Mc, Mc))
+        in_model = np.zeros(Mc, dtype=np.bool_)
+        max_cos = np.zeros(Mc)
+        S = np.empty(Mc)
+        Q = np.empty(Mc)
+        for j in range(M):
+            a = act0[j]
+            act[j] = a
+            in_model[a] = True
+            alpha[j] = alpha0[j] / (scale[a] * scale[a])
+            for m in range(Mc):
+                s = 0.0
+                for n in range(N):
+                    s += PhiT[m, n] * PhiT[a, n]
+                B[m, j] = s
+                max_cos[m] = max(max_cos[m], abs(s))
+        # work space
+        H = np.empty((Mc, Mc))
+        U = np.empty((Mc, Mc))
+        Uinv = np.empty((Mc, Mc))
+        sig2 = np.empty((Mc, Mc))
+        mu2 = np.empty(Mc)
+        s_in = np.empty(Mc)
+        q_in = np.empty(Mc)
+        unrel = np.zeros(Mc, dtype=np.bool_)
+        vec = np.empty(Mc)
+        vec2 = np.empty(Mc)
+        empty = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0), np.zeros((0, 0)))
+
+        # -- refresh
+        L, ok = _nb_posterior(PhiT, t, B, PhiTt, act, alpha, M, beta, H, U, Uinv, sigma, mu)
+        if not ok:
+            return 1, empty[0], empty[1], empty[2], empty[3], beta, 0.0, t.copy(), 0
+        if M:
+            _nb_sq(B, PhiTt, M, Uinv, mu, beta, S, Q)
+        else:
+            for m in range(Mc):
+                S[m] = beta
+                Q[m] = beta * PhiTt[m]
+        fresh = True
+
+        n_iter = 0
+        for it in range(1, max_iter + 1):
+            n_iter = it
+            # ---------------- best_action (tol) ----------------
+            kind = 0  # 0 none, 1 add, 2 re-estimate, 3 delete
+            best_i = -1
+            best_gain = 0.0
+            best_alpha = 0.0
+            for attempt in range(2):
+                any_unrel = False
+                for p in range(M):
+                    d = sigma[p, p]
+                    raw = 1.0 / d - alpha[p]
+                    unrel[p] = raw <= 1e-8 / d
+                    any_unrel = any_unrel or unrel[p]
+                    s_in[p] = 1e-8 / d if unrel[p] else raw
+                    q_in[p] = mu[p] / d
+                if any_unrel and not fresh:
+                    L, ok = _nb_posterior(PhiT, t, B, PhiTt, act, alpha, M, beta, H, U, Uinv, sigma, mu)
+                    if not ok:
+                        return 1, empty[0], empty[1], empty[2], empty[3], beta, 0.0, t.copy(), 0
+                    if M:
+                        _nb_sq(B, PhiTt, M, Uinv, mu, beta, S, Q)
+                    else:
+                        for m in range(Mc):
+                            S[m] = beta
+                            Q[m] = beta * PhiTt[m]
+                    fresh = True
+                    continue
+                break
+            have_best = False
+            done = False
+            if M:
+                # delete: θ ≤ 0, reliable; argmax as np.argmax (first maximum, NaN wins)
+                any_del = False
+                dp = -1
+                dg = 0.0
+                for p in range(M):
+                    sp, qp = s_in[p], q_in[p]
+                    dele = (qp * qp - sp <= 0.0) and not unrel[p]
+                    any_del = any_del or dele
+                    g = -_nb_l(alpha[p], sp, qp) if dele else -np.inf
+                    if dp < 0 or (dg == dg and (g > dg or g != g)):
+                        dp, dg = p, g
+                have_delete = False
+                if any_del and M >= 1:
+                    if dg > tol:
+                        kind, best_i, best_gain, best_alpha = 3, act[dp], dg, np.inf
+                        have_best = True
+                        done = True
+                    else:
+                        have_delete = True
+                if not done:
+                    any_ok = False
+                    rp = -1
+                    rg = 0.0
+                    ra = 0.0
+                    for p in range(M):
+                        sp, qp = s_in[p], q_in[p]
+                        th = qp * qp - sp
+                        a_new = sp * sp / (th if th > 0.0 else 1.0)
+                        okp = th > 0.0 and not unrel[p] and a_new > 0.0 and np.isfinite(a_new)
+                        any_ok = any_ok or okp
+                        if okp:
+                            g = _nb_l(a_new, sp, qp) - _nb_l(alpha[p], sp, qp)
+                        else:
+                            a_new = 1.0
+                            g = -np.inf
+                        if rp < 0 or (rg == rg and (g > rg or g != g)):
+                            rp, rg, ra = p, g, a_new
+                    if any_ok:
+                        kind, best_i, best_gain, best_alpha = 2, act[rp], rg, ra
+                        have_best = True
+                    if have_delete and (not have_best or dg > best_gain):
+                        kind, best_i, best_gain, best_alpha = 3, act[dp], dg, np.inf
+                        have_best = True
+            if not done:
+                # add: out of the model, θ > 0, not in the span, not collinear
+                ap = -1
+                ag = 0.0
+                for m in range(Mc):
+                    if in_model[m] or not usable[m]:
+                        continue
+                    sm, qm = S[m], Q[m]
+                    if not (qm * qm - sm > 0.0 and sm > S_REL_MIN * beta and max_cos[m] < COLLINEAR):
+                        continue
+                    r = qm * qm / sm
+                    g = 0.5 * (r - 1.0 - np.log(r))
+                    if ap < 0 or (ag == ag and (g > ag or g != g)):
+                        ap, ag = m, g
+                if ap >= 0 and (not have_best or ag > best_gain):
+                    sm, qm = S[ap], Q[ap]
+                    kind, best_i, best_gain, best_alpha = 1, ap, ag, sm * sm / (qm * qm - sm)
+                    have_best = True
+            if not have_best or not best_gain > 0.0:
+                kind = 0
+            # ---------------- apply ----------------
+            acted = False
+            if kind != 0 and best_gain > tol:
+                acted = True
+                if kind == 1:
+                    i = best_i
+                    a_i = best_alpha
+                    Sii = 1.0 / (a_i + S[i])
+                    mu_i = Sii * Q[i]
+                    n_old = M
+                    for m in range(Mc):  # the new column of Φ_candᵀ Φ_in
+                        s = 0.0
+                        for n in range(N):
+                            s += PhiT[m, n] * PhiT[i, n]
+                        B[m, n_old] = s
+                        max_cos[m] = max(max_cos[m], abs(s))
+                    act[n_old] = i
+                    in_model[i] = True
+                    M = n_old + 1
+                    # vec = Sc = β Σ Φᵀφ_i (n_old), vec2 = e_m (Mc)
+                    for k in range(n_old):
+                        s = 0.0
+                        for j in range(n_old):
+                            s += sigma[k, j] * B[act[j], n_old]
+                        vec[k] = beta * s
+                    for m in range(Mc):
+                        s = 0.0
+                        for k in range(n_old):
+                            s += B[m, k] * vec[k]
+                        vec2[m] = beta * (B[m, n_old] - s)
+                    for k in range(n_old):
+                        for l in range(n_old):
+                            sigma[k, l] += Sii * (vec[k] * vec[l])
+                        sigma[k, n_old] = -Sii * vec[k]
+                        sigma[n_old, k] = -Sii * vec[k]
+                        mu[k] = mu[k] - mu_i * vec[k]
+                    sigma[n_old, n_old] = Sii
+                    mu[n_old] = mu_i
+                    for m in range(Mc):
+                        S[m] -= Sii * vec2[m] * vec2[m]
+                        Q[m] -= mu_i * vec2[m]
+                    alpha[n_old] = a_i
+                else:
+                    p = 0
+                    while act[p] != best_i:
+                        p += 1
+                    if kind == 2:
+                        d_alpha = best_alpha - alpha[p]
+                        if d_alpha != 0.0:
+                            for k in range(M):
+                                vec[k] = sigma[k, p]
+                            kappa = 1.0 / (vec[p] + 1.0 / d_alpha)
+                            mu_j = mu[p]
+                            for m in range(Mc):
+                                s = 0.0
+                                for k in range(M):
+                                    s += B[m, k] * vec[k]
+                                vec2[m] = beta * s
+                            for k in range(M):
+                                for l in range(M):
+                                    sigma[k, l] -= kappa * (vec[k] * vec[l])
+                            km = kappa * mu_j
+                            for k in range(M):
+                                mu[k] -= km * vec[k]
+                            for m in range(Mc):
+                                S[m] += kappa * vec2[m] * vec2[m]
+                                Q[m] += km * vec2[m]
+                            alpha[p] = best_alpha
+                    else:
+                        j = best_i
+                        d = sigma[p, p]
+                        s_j = 1.0 / d - alpha[p]
+                        q_j = mu[p] / d
+                        for k in range(M):
+                            vec[k] = sigma[k, p]
+                        mu_j = mu[p]
+                        for m in range(Mc):
+                            s = 0.0
+                            for k in range(M):
+                                s += B[m, k] * vec[k]
+                            vec2[m] = beta * s
+                        for k in range(M):
+                            for l in range(M):
+                                sigma[k, l] = sigma[k, l] - vec[k] * vec[l] / d
+                        md = mu_j / d
+                        for k in range(M):
+                            mu[k] = mu[k] - md * vec[k]
+                        for m in range(Mc):
+                            S[m] += vec2[m] * vec2[m] / d
+                            Q[m] += md * vec2[m]
+                        # drop position p (order kept, as ``del active[p]``)
+                        for k in range(p, M - 1):
+                            act[k] = act[k + 1]
+                            alpha[k] = alpha[k + 1]
+                            mu[k] = mu[k + 1]
+                            for m in range(Mc):
+                                B[m, k] = B[m, k + 1]
+                        for k in range(p, M - 1):
+                            for l in range(M):
+                                sigma[k, l] = sigma[k + 1, l]
+                        for l in range(p, M - 1):
+                            for k in range(M - 1):
+                                sigma[k, l] = sigma[k, l + 1]
+                        M -= 1
+                        in_model[j] = False
+                        for m in range(Mc):
+                            c = 0.0
+                            for k in range(M):
+                                c = max(c, abs(B[m, k]))
+                            max_cos[m] = c
+                        S[j] = max(s_j, 0.0)
+                        Q[j] = q_j
+                L += best_gain
+                fresh = False
+            # ---------------- β (pooled_beta_update on one state) ----------------
+            beta_gain = 0.0
+            if fit_beta and (not acted or (beta_schedule and (it <= BETA_EVERY_UNTIL or it % BETA_EVERY == 0))):
+                L_old = L + _nb_extra(extra_n, extra_rss, beta)
+                g = 0.0
+                rss = 0.0
+                for k in range(M):
+                    g += 1.0 - alpha[k] * sigma[k, k]
+                for n in range(N):
+                    e = t[n]
+                    for k in range(M):
+                        e -= PhiT[act[k], n] * mu[k]
+                    rss += e * e
+                nn = N + extra_n
+                rss += extra_rss
+                mackay = hi if rss <= 0.0 else max(nn - g, 1e-12) / rss
+                em_den = rss + g / beta
+                em = hi if em_den <= 0.0 else nn / em_den
+                for trial in range(2):
+                    b_new = mackay if trial == 0 else em
+                    b_new = min(max(b_new, lo), hi)
+                    if b_new == beta:
+                        break
+                    L_new, ok = _nb_posterior(PhiT, t, B, PhiTt, act, alpha, M, b_new, H, U, Uinv, sig2, mu2)
+                    if not ok:
+                        return 1, empty[0], empty[1], empty[2], empty[3], beta, 0.0, t.copy(), 0
+                    L_tot = L_new + _nb_extra(extra_n, extra_rss, b_new)
+                    if L_tot >= L_old:
+                        beta = b_new
+                        for k in range(M):
+                            mu[k] = mu2[k]
+                            for l in range(M):
+                                sigma[k, l] = sig2[k, l]
+                        if M:
+                            _nb_sq(B, PhiTt, M, Uinv, mu, beta, S, Q)
+                        else:
+                            for m in range(Mc):
+                                S[m] = beta
+                                Q[m] = beta * PhiTt[m]
+                        L = L_new
+                        fresh = True
+                        beta_gain = L_tot - L_old
+                        break
+            if not acted and beta_gain <= tol:
+                break
+        # ---------------- result() and residuals() ----------------
+        if not fresh:
+            L, ok = _nb_posterior(PhiT, t, B, PhiTt, act, alpha, M, beta, H, U, Uinv, sigma, mu)
+            if not ok:
+                return 1, empty[0], empty[1], empty[2], empty[3], beta, 0.0, t.copy(), 0
+        order = np.argsort(act[:M])
+        act_s = np.empty(M, dtype=np.int64)
+        alpha_r = np.empty(M)
+        mu_r = np.empty(M)
+        sigma_r = np.empty((M, M))
+        for a in range(M):
+            pa = order[a]
+            ca = act[pa]
+            act_s[a] = ca
+            sc = scale[ca]
+            alpha_r[a] = alpha[pa] * (sc * sc)
+            mu_r[a] = mu[pa] / sc
+            for b in range(M):
+                pb = order[b]
+                sigma_r[a, b] = sigma[pa, pb] / (sc * scale[act[pb]])
+        res = np.empty(N)
+        for n in range(N):
+            e = t[n]
+            for k in range(M):
+                e -= PhiT[act[k], n] * mu[k]
+            res[n] = e
+        return 0, act_s, alpha_r, mu_r, sigma_r, beta, L, res, n_iter
 
 
 # ======================================================================================
