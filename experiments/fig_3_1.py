@@ -94,7 +94,13 @@ def report(runs):
     fig.tight_layout()
 
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
-    return Rendered(figure=fig, data=data, claims=_claims(runs, arms))
+    notes = ("The ordering of the RV counts reproduces, their size does not: our online RVMs keep far "
+             "fewer RVs than the dissertation's 8, 24 and 41 (bottom right), at an accuracy close to "
+             "Tipping's batch RVM for boRVM and moRVM. Every partial_fit runs the fast marginal-likelihood "
+             "algorithm to convergence on the stored samples, which prunes redundant bases; the "
+             "dissertation's implementation evidently kept more of them (its buffer rule and stopping "
+             "criterion are not specified in enough detail to tell which step differs).")
+    return Rendered(figure=fig, data=data, claims=_claims(runs, arms), notes=notes)
 
 
 def _draw_fit(ax, fit, label: str) -> None:
