@@ -313,6 +313,59 @@ class CurveDataConf:
 
 
 # --------------------------------------------------------------------------------------
+# Chapter 3's online RVM-RL, Algorithm 1 (conf/agent/online_sarsa.yaml; fa=orvm_rl, morvm_rl)
+# --------------------------------------------------------------------------------------
+@dataclass
+class OnlineRVMRLConf(OnlineRVMConf):
+    """``fa=orvm_rl`` (schema-only option, no YAML): :class:`sbrl.fa.OnlineRVM` as the FA of
+    online RVM-RL, with its noise-precision handling exposed (``beta_init``, ``fit_beta``;
+    see the OnlineRVM docstring). Arms set the kernel width and buffer size."""
+
+    beta_init: Optional[float] = None
+    fit_beta: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.beta_init is not None:
+            _positive(self, "beta_init")
+
+
+@dataclass
+class MultiOutputRVMRLConf(MultiOutputRVMConf):
+    """``fa=morvm_rl``: :class:`sbrl.fa.MultiOutputRVM` as moRVM-RL's FA (eq. 3.1), one output
+    per action (``n_outputs`` None: set from the env), with ``beta_init``/``fit_beta``."""
+
+    beta_init: Optional[float] = None
+    fit_beta: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.beta_init is not None:
+            _positive(self, "beta_init")
+
+
+@dataclass
+class OnlineSARSAConf:
+    """:mod:`sbrl.agents.online_sarsa` (Algorithm 1), or its GPSARSA baseline (``kind: gptd``,
+    :class:`sbrl.agents.gptd.GPTDAgent`), run for ``n_episodes`` of ``steps_per_episode``."""
+
+    kind: str = "online_sarsa"   # online_sarsa | gptd
+    discount: float = 0.99
+    n_episodes: int = 500
+    steps_per_episode: int = 500
+    rule: str = "sarsa"          # sarsa | q_learning (the TD target of section 3.2)
+    refresh_targets: bool = True  # t_RV = Q(X_RV) before every update (Algorithm 1)
+    eval_every: int = 10          # greedy evaluation every k episodes (0: never)
+
+    def __post_init__(self) -> None:
+        _require(self.kind in ("online_sarsa", "gptd"), "kind", f"must be online_sarsa or gptd (got {self.kind!r})")
+        _require(0 <= self.discount <= 1, "discount", f"must be in [0, 1] (got {self.discount})")
+        _require(self.rule in ("sarsa", "q_learning"), "rule", f"must be sarsa or q_learning (got {self.rule!r})")
+        _positive(self, "n_episodes", "steps_per_episode")
+        _non_negative(self, "eval_every")
+
+
+# --------------------------------------------------------------------------------------
 # The top level
 # --------------------------------------------------------------------------------------
 @dataclass
@@ -368,6 +421,9 @@ def register_configs() -> None:
     cs.store(group="agent", name="online_schema", node=OnlineAgentConf)
     cs.store(group="evaluation", name="evaluation_schema", node=EvaluationConf)
     cs.store(group="agent", name="svr_actor_critic_schema", node=SVRActorCriticConf)
+    cs.store(group="agent", name="online_sarsa_schema", node=OnlineSARSAConf)
+    cs.store(group="fa", name="orvm_rl", node=OnlineRVMRLConf)
+    cs.store(group="fa", name="morvm_rl", node=MultiOutputRVMRLConf)
 
 
 #: The groups whose values :func:`validate` checks through their dataclass.
@@ -397,7 +453,8 @@ def validate(cfg: DictConfig) -> None:
 @dataclass
 class SVRParamsConf:
     """One accurate online SVR (:class:`sbrl.fa.svr.OnlineSVR`): box constraint C, tube
-    width ε, RBF γ_k on inputs normalised to [0, 1]. Checked by the agent's schema."""
+    width ε, RBF γ_k on inputs standardised by the env's bounds (:mod:`sbrl.kernels`).
+    Checked by the agent's schema."""
 
     C: float = 1.0
     epsilon: float = 0.1

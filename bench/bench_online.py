@@ -1,0 +1,83 @@
+"""The online RVM update's cost vs samples seen (section 3.1: memory O((#RV + l)²)).
+
+Streams N samples (default 10,000) one ``partial_fit`` at a time into an oRVM (l = 0) and a
+boRVM (l = 10), as online RVM-RL does (with the RV-target refresh of Algorithm 1), and
+prints the mean time per update over windows of samples next to the number of stored
+samples (RVs + buffer). The update cost should follow the stored count, not the number of
+samples seen. The stream is a noisy smooth function of a 2-D input in random order, like the
+state-action inputs of an RL agent.
+
+    python bench/bench_online.py [--samples 10000] [--window 1000] [--profile]
+
+``--profile`` prints the cProfile top functions of the boRVM stream (where the time goes).
+Speed is measured here, never asserted in tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import time
+
+import numpy as np
+
+from sbrl.fa import OnlineRVM
+
+
+def stream(n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(0, 1, size=(n, 2))
+    y = np.sin(6 * X[:, 0]) * np.cos(4 * X[:, 1]) + 0.1 * rng.standard_normal(n)
+    return X, y
+
+
+def run(buffer_size: int, X, y, window: int, refresh: bool = True):
+    fa = OnlineRVM(buffer_size=buffer_size, gamma=10.0, bounds=[[0, 0], [1, 1]])
+    rows = []
+    t_window, n_stored = 0.0, []
+    for i in range(len(X)):
+        t0 = time.perf_counter()
+        fa.partial_fit(X[i:i + 1], y[i:i + 1], refresh_targets=refresh)
+        t_window += time.perf_counter() - t0
+        n_stored.append(len(fa.stored_t_))
+        if (i + 1) % window == 0:
+            rows.append((i + 1, 1e3 * t_window / window, int(np.mean(n_stored)), len(fa.relevance_vectors_),
+                         fa.n_iter_))
+            t_window, n_stored = 0.0, []
+    return rows
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--samples", type=int, default=10_000)
+    p.add_argument("--window", type=int, default=1000)
+    p.add_argument("--profile", action="store_true")
+    args = p.parse_args()
+    X, y = stream(args.samples)
+    for name, l in (("oRVM (l = 0)", 0), ("boRVM (l = 10)", 10)):
+        rows = run(l, X, y, args.window)
+        print(f"\n{name}: {args.samples} samples, partial_fit(refresh_targets=True) one at a time")
+        print(f"{'samples seen':>12} {'ms/update':>10} {'stored (RV+buffer)':>19} {'RVs':>5} {'iter':>5}")
+        for seen, ms, stored, n_rv, n_iter in rows:
+            print(f"{seen:>12} {ms:>10.2f} {stored:>19} {n_rv:>5} {n_iter:>5}")
+        first, last = rows[0], rows[-1]
+        ratio = last[1] / first[1]
+        print(f"  cost ratio last/first window: {ratio:.2f} while samples seen grew {last[0] / first[0]:.0f}x "
+              f"and stored samples {first[2]} -> {last[2]}: the cost follows the stored count, "
+              f"not the samples seen" if ratio < 0.5 * last[0] / first[0] else
+              f"  cost ratio last/first window: {ratio:.2f} (samples seen grew {last[0] / first[0]:.0f}x)")
+    if args.profile:
+        n = min(args.samples, 2000)
+        prof = cProfile.Profile()
+        prof.enable()
+        run(10, X[:n], y[:n], n)
+        prof.disable()
+        out = io.StringIO()
+        pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(18)
+        print(f"\ncProfile, boRVM (l = 10), {n} samples, by own time:\n" + out.getvalue())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,13 @@
+# @package _global_
+# moRVM-RL (l = 10) with softmax selection, temperature 3 -> 0.005 exponentially over the
+# run (section 3.3). FA as morvm_egreedy.yaml (gamma_k = 1, l = 10; pilot there).
+defaults:
+  - override /fa: morvm_rl
+  - override /exploration: softmax
+arm: morvm_softmax
+fa:
+  gamma: 1.0
+  buffer_size: 10
+exploration:
+  start: 3.0
+  end: 0.005

@@ -1,0 +1,170 @@
+"""boRVM-RL on discrete chains of growing size (Figure 3.3, section 3.3).
+
+SARSA with a buffered online RVM (l = 10, Algorithm 1) on the chain s ∈ {−b, …, b},
+a ∈ {−1, 0, 1}, reward 1 inside (−b/10, b/10); 500 episodes of 500 steps, ε-greedy 1 → 0.01,
+discount 0.99, 10 runs per size. Sizes 11, 21, 41, 101 states stand for the dissertation's
+10, 20, 40, 100 (the chain has 2b + 1 states). The chain's ends are absorbing, as the
+dissertation's transition equation reads: a start or an exploratory step into an end earns
+0 for the rest of the episode, so the best possible mean reward per step from a uniform
+start is below 1; every curve is therefore shown relative to that optimum (dynamic
+programming over the transition table, logged by each run as ``optimal_reward``).
+
+Criteria (stated in the claims): a size **converges to an almost optimal policy** when the
+greedy policy's reward per step, averaged over the greedy evaluations of the last W = 50
+episodes and over the runs, is at least 90% of the optimum. Oscillation is measured as the
+within-run std of the learning episodes' reward (relative to the optimum) over the same
+window.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from experiments._online import late_stats, late_window, logged_constant, plot_mean_std, run_online_job, tidy_data
+
+CLAIMS = ("C-3.3-small-learn", "C-3.3-large-oscillates")
+ARMS = ("n11", "n21", "n41", "n101")
+PAPER_SIZE = {"n11": 10, "n21": 20, "n41": 40, "n101": 100}
+ALMOST = 0.9  # "almost optimal": at least 90% of the optimal mean reward per step
+
+run = run_online_job
+
+
+def size_of(arm: str) -> int:
+    return int(arm[1:])
+
+
+def _label(arm: str) -> str:
+    return f"{size_of(arm)} states (paper: {PAPER_SIZE.get(arm, '?')})"
+
+
+def arm_stats(history, arms):
+    from sbrl.report import curves_by_arm
+
+    learning = history[history.step > 0]
+    online = curves_by_arm(learning, "reward")
+    greedy = curves_by_arm(learning, "greedy_reward")
+    n_rv = curves_by_arm(learning, "n_rv")
+    stats = {}
+    for arm in arms:
+        optimal = logged_constant(history[history.arm == arm], "optimal_reward") or 1.0
+        steps, values = online[arm]
+        w = late_window(values.shape[1])
+        s = {"optimal": optimal, "window": w, "online": late_stats(values / optimal, w)}
+        g_steps, g_values = greedy[arm]
+        late = g_steps > steps[-1] - w
+        s["greedy"] = late_stats(g_values[:, late] / optimal, int(late.sum())) if late.any() else None
+        s["converged"] = bool(s["greedy"] is not None and s["greedy"]["mean"] >= ALMOST)
+        s["late_rv"] = float(n_rv[arm][1][:, -w:].mean())
+        stats[arm] = s
+    return stats, online, greedy
+
+
+def report(runs):
+    import matplotlib.pyplot as plt
+
+    from sbrl.report import Rendered, curves_by_arm, plot_band
+
+    history = runs.metric_history(["reward", "greedy_reward", "n_rv", "optimal_reward"])
+    arms = sorted((a for a in runs.arms if a in ARMS), key=size_of)
+    stats, online, greedy = arm_stats(history, arms)
+    n_rv = curves_by_arm(history[history.step > 0], "n_rv")
+
+    fig, axes = plt.subplots(1, 3, figsize=(17, 4.8), gridspec_kw={"width_ratios": [2, 1.3, 1.2]})
+    ax = axes[0]
+    for arm in arms:
+        steps, values = online[arm]
+        plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm))
+    ax.axhline(1.0, color="k", linestyle=":", linewidth=0.8)
+    ax.set_xlabel("episode")
+    ax.set_ylabel("reward per step / optimum (learning episode)")
+    ax.set_title(f"fig-3.3: boRVM-RL (l = 10), chains ({runs.profile}, {len(runs)} runs; 95% band)")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    for arm in arms:
+        steps, values = greedy[arm]
+        plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm))
+    ax.axhline(ALMOST, color="k", linestyle=":", linewidth=0.8, label=f"{ALMOST:.0%} of optimum")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("greedy policy: reward per step / optimum")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    for arm in arms:
+        plot_mean_std(ax, *n_rv[arm], label=_label(arm))
+    ax.set_xlabel("episode")
+    ax.set_ylabel("number of RVs (mean ± std)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats))
+
+
+def _fmt(arm, s):
+    g = s["greedy"]
+    greedy = f"greedy {g['mean']:.2f} (worst run {g['min_run']:.2f})" if g else "no greedy evaluation"
+    return f"{size_of(arm)}: {greedy}, online {s['online']['mean']:.2f} ± {s['online']['within']:.2f}"
+
+
+def _claims(stats):
+    from sbrl.report import Claim
+
+    w = next(iter(stats.values()))["window"] if stats else 0
+    rule = (f"converged = greedy reward per step over the last {w} episodes, mean of runs, "
+            f">= {ALMOST:.0%} of the DP optimum; ± = within-run std of the online reward / optimum (oscillation)")
+    small = [a for a in ("n11", "n21", "n41") if a in stats]
+    claims = []
+    if small:
+        ok = all(stats[a]["converged"] for a in small)
+        note = rule
+        if not ok:
+            note += "; fails for " + ", ".join(f"{size_of(a)} states" for a in small if not stats[a]["converged"])
+            if any(stats[a]["late_rv"] < 5 for a in small if not stats[a]["converged"]):
+                note += " (late mean #RV " + ", ".join(f"{stats[a]['late_rv']:.1f}" for a in small) + \
+                        ": the online RVM loses its RVs, see the pilot and the trace in the notes)"
+        claims.append(Claim("C-3.3-small-learn", "sizes <= 40 converge to an almost optimal policy",
+                            "; ".join(_fmt(a, stats[a]) for a in small), ok, note=note))
+    else:
+        claims.append(Claim("C-3.3-small-learn", "sizes <= 40 converge to an almost optimal policy",
+                            "needs the n11, n21 or n41 arms", None))
+    if "n101" in stats:
+        s = stats["n101"]
+        claims.append(Claim("C-3.3-large-oscillates", "size 100 does not converge (oscillates) within 500 episodes",
+                            _fmt("n101", s), not s["converged"], note=rule))
+    else:
+        claims.append(Claim("C-3.3-large-oscillates", "size 100 does not converge within 500 episodes",
+                            "needs the n101 arm", None))
+    return claims
+
+
+def _notes(stats):
+    rows = ["## Per size (last-window statistics, relative to the optimum)", "",
+            "| states | optimum (reward/step) | greedy (mean, worst run) | online (mean ± within-run std) | #RV |",
+            "|---|---|---|---|---|"]
+    for arm in sorted(stats, key=size_of):
+        s = stats[arm]
+        g = s["greedy"]
+        rows.append(f"| {size_of(arm)} | {s['optimal']:.3f} | "
+                    + (f"{g['mean']:.3f}, {g['min_run']:.3f}" if g else "–")
+                    + f" | {s['online']['mean']:.3f} ± {s['online']['within']:.3f} | {s['late_rv']:.1f} |")
+    rows += ["", "## Protocol and choices", "",
+             "- Sizes: the env has 2b + 1 states, so 10, 20, 40, 100 are run as 11, 21, 41, 101 (b = 5, 10, 20, 50). "
+             "For b < 10 only s = 0 is rewarded.",
+             "- Absorbing ends (the dissertation's equation, the env default): the optimum from a uniform start "
+             "is below 1, hence the curves relative to the DP optimum over 500-step episodes.",
+             "- Each episode starts from a uniform random state (the env's start distribution); ε decays "
+             "per episode from 1 to 0.01 over the 500 episodes.",
+             "- boRVM l = 10, RBF γ_k = 100 on (state index, action) normalised to [0, 1]² "
+             "(pilot in conf/arm/fig_3_3/n21.yaml), the OnlineRVM's own β estimation.",
+             "- Greedy evaluation: exact (transition table), from every state, every 10 episodes.",
+             "", "## What the pilot showed about the collapse (21 states, seed 0, 40 episodes, ε 1 → 0.01 over 40)", "",
+             "- As configured (Algorithm 1: RV targets refreshed before every update, the OnlineRVM's own β): "
+             "0–4 RVs most of the time, greedy reward 0. With `agent.refresh_targets=false`: greedy 0.90 of "
+             "0.896 possible, ~40 RVs. With a fixed noise precision (`fa.fit_beta=false fa.beta_init=100`): greedy "
+             "0.90, ~32 RVs. Kernel widths 1, 10 and 100 all collapse as configured.",
+             "- Trace of the collapse: when the agent first reaches the goal, the TD targets there grow fast "
+             "(max Q at the goal 1 → 15–18 within an episode). The OnlineRVM reads the changing targets as noise: "
+             "its β (pooled over every forgotten residual, which is never forgotten) drops from ~4000 to ~3, and "
+             "with the refreshed targets the low-β model prunes its RVs within one or two episodes; with no RV left "
+             "Q ≡ 0, the refreshed targets are 0 and nothing brings the values back until the goal is found again.",
+             "- The chain's absorbing ends make this worse: an episode that reaches an end feeds hundreds of "
+             "zero-reward samples at one input."]
+    return "\n".join(rows)

@@ -1,0 +1,186 @@
+"""moRVM-RL vs online GPTD on the continuous marble problem (Figure 3.4, section 3.3).
+
+s = (x, v), a ∈ {−1, 0, 1}, Δt = 0.1, friction 0.2, reward 1 while −1 < x < 1; the walls at
+x = ±5 are absorbing (the dissertation's equations). 500 episodes of 500 steps, discount
+0.99, 10 runs per arm: moRVM-RL (l = 10, one boRVM per action on the state, eq. 3.1) with
+ε-greedy 1 → 0.1 and with softmax τ 3 → 0.005, and online GPTD (GPSARSA, ν = 0.01) on
+state-action inputs. Panels (a)–(c) are the dissertation's: the learning episodes' mean
+reward per step, mean of the runs with a ±1 std band.
+
+"Good policy" has no number in the text. Ours: the greedy policy (evaluated every 10
+episodes from 10 fixed start states) earns at least 80% of the reward per step of a
+near-optimal reference, the best switching-line controller a = −sign(x + c v) over a grid of
+c, on the same start states (each run logs it as ``reference_reward``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from experiments._online import late_stats, late_window, logged_constant, plot_mean_std, run_online_job, tidy_data
+
+CLAIMS = ("C-3.4-morvm-learns", "C-3.4-sparse", "C-3.4-gptd-fails")
+ARMS = ("morvm_egreedy", "morvm_softmax", "gptd")
+LABELS = {"morvm_egreedy": "moRVM-RL, ε-greedy", "morvm_softmax": "moRVM-RL, softmax", "gptd": "online GPTD"}
+PAPER_RVS = {"morvm_egreedy": (19.6, 14, 25), "morvm_softmax": (17.5, 8, 28)}  # mean, min, max
+PAPER_GPTD_BASES = (41, 45)
+GOOD = 0.8          # "good policy": greedy reward >= 80% of the reference controller's
+BY_EPISODE = 200    # "within 200 episodes"
+
+run = run_online_job
+
+
+def _window_mean(steps, values, lo, hi):
+    """Per-run mean of the values logged at episodes in (lo, hi]; None if none are."""
+    sel = (steps > lo) & (steps <= hi)
+    return values[:, sel].mean(axis=1) if sel.any() else None
+
+
+def arm_stats(history, arms):
+    from sbrl.report import curves_by_arm
+
+    learning = history[history.step > 0]
+    online, greedy, bases = (curves_by_arm(learning, k) for k in ("reward", "greedy_reward", "n_rv"))
+    stats = {}
+    for arm in arms:
+        ref = logged_constant(history[history.arm == arm], "reference_reward") or 1.0
+        steps, values = online[arm]
+        n = int(steps[-1])
+        w = late_window(n)
+        by = min(BY_EPISODE, n)
+        s = {"reference": ref, "window": w, "n_episodes": n, "by": by}
+        g_steps, g_values = greedy.get(arm, (np.zeros(0), np.zeros((values.shape[0], 0))))
+        early = _window_mean(g_steps, g_values, by - w, by)
+        late = _window_mean(g_steps, g_values, n - w, n)
+        s["greedy_by"] = None if early is None else float(early.mean() / ref)
+        s["greedy_late"] = None if late is None else float(late.mean() / ref)
+        s["online_by"] = float(_window_mean(steps, values, by - w, by).mean() / ref)
+        s["online_late"] = late_stats(values / ref, w)
+        b_steps, b_values = bases[arm]
+        per_run = b_values.mean(axis=1)  # bases used during training, per run
+        s["bases_mean"], s["bases_min"], s["bases_max"] = float(per_run.mean()), float(per_run.min()), float(per_run.max())
+        s["bases_final"] = float(b_values[:, -1].mean())
+        stats[arm] = s
+    return stats, online, greedy, bases
+
+
+def report(runs):
+    import matplotlib.pyplot as plt
+
+    from sbrl.report import Rendered, plot_band
+
+    history = runs.metric_history(["reward", "greedy_reward", "n_rv", "reference_reward"])
+    arms = [a for a in ARMS if a in runs.arms]
+    stats, online, greedy, bases = arm_stats(history, arms)
+
+    fig, axes = plt.subplots(1, 5, figsize=(24, 4.4))
+    for ax, arm, letter in zip(axes[:3], ARMS, "abc"):
+        ax.set_title(f"({letter}) {LABELS[arm]}")
+        if arm not in arms:
+            ax.text(0.5, 0.5, "no runs", ha="center", transform=ax.transAxes)
+            continue
+        plot_mean_std(ax, *online[arm], label="mean ± std of runs", color="tab:blue")
+        ax.axhline(stats[arm]["reference"], color="k", linestyle=":", linewidth=0.8, label="reference controller")
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_xlabel("episode")
+        ax.set_ylabel("mean reward per step (learning episode)")
+        ax.legend(fontsize=7, loc="lower right")
+    ax = axes[3]
+    for arm in arms:
+        if arm in greedy:
+            plot_band(ax, *greedy[arm], label=LABELS[arm])
+    if arms:
+        ax.axhline(GOOD * stats[arms[0]]["reference"], color="k", linestyle=":", linewidth=0.8,
+                   label=f"{GOOD:.0%} of reference")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("greedy policy: reward per step (95% band)")
+    ax.set_ylim(-0.05, 1.05)
+    ax.legend(fontsize=7)
+    ax = axes[4]
+    for arm in arms:
+        plot_mean_std(ax, *bases[arm], label=LABELS[arm])
+    ax.set_xlabel("episode")
+    ax.set_ylabel("bases (RVs of all outputs / GPTD dictionary)")
+    ax.legend(fontsize=7)
+    fig.suptitle(f"fig-3.4: marble ({runs.profile}, {len(runs)} runs)")
+    fig.tight_layout()
+    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats))
+
+
+def _pct(x):
+    return "–" if x is None else f"{x:.0%}"
+
+
+def _claims(stats):
+    from sbrl.report import Claim
+
+    claims = []
+    morvm = [a for a in ("morvm_egreedy", "morvm_softmax") if a in stats]
+    if morvm:
+        by, w = stats[morvm[0]]["by"], stats[morvm[0]]["window"]
+        ok = all(stats[a]["greedy_by"] is not None and stats[a]["greedy_by"] >= GOOD for a in morvm)
+        measured = "; ".join(f"{LABELS[a]}: greedy {_pct(stats[a]['greedy_by'])}, online {_pct(stats[a]['online_by'])} "
+                             f"of the reference" for a in morvm)
+        note = (f"good = greedy reward per step, mean over runs and the evaluations of episodes {by - w + 1}-{by}, "
+                f">= {GOOD:.0%} of the best switching-line controller's ({stats[morvm[0]]['reference']:.3f} per step)")
+        if not ok:
+            note += "; fails: see the pilot and the collapse mechanism in the notes"
+        claims.append(Claim("C-3.4-morvm-learns", "moRVM-RL reaches a good policy within 200 episodes (both selections)",
+                            measured, ok, note=note))
+        in_range = all(PAPER_RVS[a][1] <= stats[a]["bases_mean"] <= PAPER_RVS[a][2] for a in morvm)
+        measured = "; ".join(f"{LABELS[a]}: mean {stats[a]['bases_mean']:.1f} (per-run means {stats[a]['bases_min']:.0f}–"
+                             f"{stats[a]['bases_max']:.0f}; final {stats[a]['bases_final']:.1f})" for a in morvm)
+        claims.append(Claim("C-3.4-sparse", "moRVM uses about 20 RVs (ε-greedy 19.6, 14–25; softmax 17.5, 8–28)",
+                            measured, in_range,
+                            note="holds = each arm's mean number of RVs during training (per-run mean over episodes, "
+                                 "mean of runs) lies inside the dissertation's min–max range for that selection"))
+    else:
+        for cid in ("C-3.4-morvm-learns", "C-3.4-sparse"):
+            claims.append(Claim(cid, "", "needs the moRVM arms", None))
+    if "gptd" in stats:
+        s = stats["gptd"]
+        learned = s["greedy_late"] is not None and s["greedy_late"] >= GOOD
+        lo, hi = PAPER_GPTD_BASES
+        count_ok = 0.75 * lo <= s["bases_final"] <= 1.25 * hi
+        measured = (f"greedy {_pct(s['greedy_late'])} of the reference over the last {s['window']} episodes; "
+                    f"{s['bases_final']:.1f} bases at the end (training mean per run {s['bases_min']:.0f}–{s['bases_max']:.0f})")
+        claims.append(Claim("C-3.4-gptd-fails", "online GPTD does not learn in 500 episodes, keeps 41–45 bases",
+                            measured, bool(not learned and count_ok),
+                            note=f"holds = greedy reward below {GOOD:.0%} of the reference at the end and the final "
+                                 f"dictionary within ±25% of 41–45 ({0.75 * lo:.0f}–{1.25 * hi:.0f})"))
+    else:
+        claims.append(Claim("C-3.4-gptd-fails", "online GPTD does not learn", "needs the gptd arm", None))
+    return claims
+
+
+def _notes(stats):
+    rows = ["## Per arm", "", "| arm | greedy by ep. 200 | greedy at the end | online at the end (± within-run std) "
+            "| bases during training (mean, runs min–max) | final bases |", "|---|---|---|---|---|---|"]
+    for arm in ARMS:
+        if arm not in stats:
+            continue
+        s = stats[arm]
+        rows.append(f"| {LABELS[arm]} | {_pct(s['greedy_by'])} | {_pct(s['greedy_late'])} | "
+                    f"{s['online_late']['mean']:.0%} ± {s['online_late']['within']:.0%} | "
+                    f"{s['bases_mean']:.1f} ({s['bases_min']:.0f}–{s['bases_max']:.0f}) | {s['bases_final']:.1f} |")
+    rows += ["", "Percentages are relative to the reference controller's reward per step.", "",
+             "## Protocol and choices", "",
+             "- Absorbing walls (the dissertation's equations, the env default): a marble that reaches x = ±5 "
+             "stays there with v = 0 and earns 0 for the rest of the episode.",
+             "- Start: x ~ U(−5, 5), v = 0 at every episode (the env's distribution); exploration decays once per episode.",
+             "- moRVM-RL: one boRVM (l = 10) per action on (x, v) normalised to [0, 1]², RBF γ_k = 1; only the "
+             "output of the action taken learns from a sample, re-estimating its own β (section 3.2).",
+             "- GPTD: GPSARSA on (x, v, a) normalised to [0, 1]³, ν = 0.01, σ0 = 0.1, γ_k = 1 (as moRVM; pilot in conf/arm/fig_3_4/morvm_egreedy.yaml), ε-greedy 1 → 0.1.",
+             "- Greedy evaluation every 10 episodes from 10 fixed start states; reference = the best switching-line "
+             "controller a = −sign(x + c v), c ∈ [0, 6], on the same states.",
+             "", "## Pilot (seed 0, 40 episodes of 500 steps, exploration decayed over the 40)", "",
+             "- moRVM-RL with ε-greedy ends with 0 RVs at γ_k = 1, 3, 10, 30 (13 at 100) and earns ≤ 0.07 per "
+             "step; softmax at γ_k = 1 reaches 0.43 in episodes 9–16 and falls back. Without the RV-target "
+             "refresh (`agent.refresh_targets=false`) or with a fixed β = 100 (`fa.fit_beta=false "
+             "fa.beta_init=100`) it keeps 60–230 RVs but still does not learn in 40 episodes (γ_k = 1, 10, 100).",
+             "- Online GPTD learns at every width tried (γ_k = 1, 3, 10: greedy 95–98% of the reference after 40 "
+             "episodes) with 54, 105 and 224 bases.",
+             "- The collapse of the moRVM outputs has the mechanism traced in the fig-3.3 notes: TD targets that "
+             "change as Q is learned lower each output's β, and with refreshed targets the low-β model prunes its "
+             "RVs. Absorbing walls add long zero-reward stretches at one input."]
+    return "\n".join(rows)
