@@ -1,8 +1,8 @@
 # @package _global_
 # A chain of 41 states (b = 20; the dissertation's size 40), boRVM-RL with l = 10.
-# Kernel: RBF on (state index, action) normalised to [0, 1]^2, gamma_k = 100: correlation
-# length 0.1 of the chain, and neighbouring actions (0.5 apart) nearly independent
-# (k = e^-25), so Q can switch sign at the goal. Pilot on 21 states (20 episodes of 500
+# Kernel: RBF on (state index, action) standardised by the bounds (sbrl.kernels),
+# gamma_k = 100: Q generalises over a few neighbouring states and the three actions are
+# practically independent, so Q can switch at the goal. Pilot on 21 states (20 episodes of 500
 # steps, seed 0): with the OnlineRVM's own beta every width tried (1, 10, 100) ends with 0
 # RVs (see the report notes); with a fixed beta = 100 (fa.fit_beta=false fa.beta_init=100)
 # gamma_k = 100 reaches the optimal greedy policy, gamma_k = 10 only 48% of the optimum.
