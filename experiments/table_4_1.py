@@ -195,6 +195,9 @@ def _draw_table(ax, stats, rv_stats, profile) -> None:
 
 
 def _notes(sv, window) -> str:
+    learned = (f"- The SVR agent's greedy policy needs {sv['steps'].mean():.0f} steps to the goal at the end of "
+               "the run, averaged over runs and start states (1000 = never reached): the counts are those of "
+               "the agent as it is, learning or not.\n" if "steps" in sv else "")
     timing = ""
     for key, what in (("run_seconds", "Wall-clock"), ("run_cpu_seconds", "CPU")):
         seconds = sv[key].dropna() if key in sv else []
@@ -213,8 +216,9 @@ def _notes(sv, window) -> str:
         "SVR's count by its size.\n"
         "- The count compared is critic + actor SVs (samples with theta != 0: AOSVR's margin and error "
         "sets) at the end of the run; RVM-RL's is the final `n_rv` of fig-4.3's rvm arm.\n"
-        "- Budget: our Python AOSVR spends about 2 ms per SVR update in its bookkeeping, so 200 minibatches "
-        "of 1000 steps (400 000 updates) would take about 15 min per run; the paper profile of this table "
+        "- Budget: our Python AOSVR spends about 2 ms per SVR update in its bookkeeping (two updates per "
+        "step), so 200 minibatches of 1000 steps would take about 14 min of CPU per run; the paper profile of this table "
         "therefore learns for fewer minibatches (`scales.paper.n_minibatches`; the full protocol is "
         f"`agent.n_minibatches=200`).{timing}\n"
+        + learned
     )

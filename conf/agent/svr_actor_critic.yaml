@@ -12,5 +12,5 @@ n_minibatches: 200
 samples_per_minibatch: 1000
 actor_step: 0.5
 max_samples: 300
-critic: {C: 10.0, epsilon: 0.05, gamma: 10.0}
-actor: {C: 1.0, epsilon: 0.1, gamma: 10.0}
+critic: {C: 10.0, epsilon: 0.05, gamma: 1.0}
+actor: {C: 1.0, epsilon: 0.1, gamma: 1.0}

@@ -28,8 +28,8 @@ Per step t, in state s_t (Sutton & Barto 1998, section 6.6):
    (Sutton & Barto's p(s_t, a_t) ← p(s_t, a_t) + β δ_t).
 
 Both SVRs keep the ``max_samples`` most recent samples: when a training set is full, its
-oldest sample is forgotten by Ma et al.'s decremental step before the new one is added (the
-sliding window of their on-line time-series use). Without a window the training sets grow
+oldest sample is forgotten by Ma et al.'s decremental step before the new one is added (a
+sliding window, the on-line use AOSVR's add-and-remove steps were made for). Without a window the training sets grow
 by one sample per step — 200 000 samples per run, a 200 000² kernel matrix — which is the
 limit of the method the table illustrates; the window bounds memory and time, and it bounds
 the SV count of each SVR by ``max_samples`` (reported next to the counts).
@@ -55,6 +55,7 @@ import numpy as np
 
 from sbrl.agents.common import StateActionInputs, as_state, greedy_evaluation, make_env, state_bounds
 from sbrl.fa.svr import OnlineSVR
+from sbrl.kernels import RBFKernel
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +65,7 @@ LogFn = Callable[[int, Dict[str, float]], None]
 @dataclass
 class SVRParams:
     """Hyperparameters of one online SVR: box constraint C, tube width ε, RBF γ_k on inputs
-    normalised to [0, 1] by the env's bounds."""
+    standardised by the env's bounds (the one normalisation of :mod:`sbrl.kernels`)."""
 
     C: float
     epsilon: float
@@ -111,7 +112,7 @@ class SVRActorCriticAgent:
     """
 
     def __init__(self, env_cfg, critic: SVRParams, actor: SVRParams, exploration, rng: np.random.Generator,
-                 env_seed: int, gamma: float = 0.99, actor_step: float = 0.1, max_samples: int = 500):
+                 env_seed: int, gamma: float = 0.99, actor_step: float = 0.5, max_samples: int = 300):
         self.env_cfg = env_cfg
         self.env = make_env(env_cfg).unwrapped
         self.inputs = StateActionInputs(self.env)
@@ -129,6 +130,7 @@ class SVRActorCriticAgent:
         self._x_buffer = self.inputs.all_actions(np.zeros(len(low)))  # (A, ds + da), action columns fixed
         self.timers = StepTimers()
         self.n_steps = 0
+        self.dropped_samples = 0
 
     @classmethod
     def from_config(cls, cfg) -> "SVRActorCriticAgent":
@@ -181,7 +183,7 @@ class SVRActorCriticAgent:
         clock = time.perf_counter
         t0 = clock()
         y = self.td_target(reward, next_state, terminal)
-        delta = y - float(self.values(state)[0])
+        delta = y - float(self.values(state)[0])  # δ_t = r_t + γ V(s_{t+1}) − V(s_t)
         self._add(self.critic, state, y)  # critic: regress the TD target
         t1 = clock()
         x = self.inputs.pairs(np.asarray(state)[None], [action])[0]
@@ -195,10 +197,26 @@ class SVRActorCriticAgent:
 
     def _add(self, svr: OnlineSVR, x: np.ndarray, y: float) -> None:
         """Ma et al.'s decremental step on the oldest sample when the window is full, then
-        their incremental step on the new one."""
-        if svr.n_samples_ >= self.max_samples:
+        their incremental step on the new one.
+
+        An input already in the training set (mountain car's left wall repeats the state
+        (−1.2, 0) exactly; :func:`_duplicate_of` also catches numerically equal ones) is
+        replaced: its stale target is forgotten first, so the newest TD target stands for
+        that input. AOSVR needs distinct inputs — two margin SVs at one
+        input make Q_SS (kernel rows of the margin set) singular."""
+        same = _duplicate_of(svr, x)
+        if same is not None:
+            svr.forget(same)
+        elif svr.n_samples_ >= self.max_samples:
             svr.forget(0)
-        svr.partial_fit(x, y)
+        try:
+            svr.partial_fit(x, y)
+        except np.linalg.LinAlgError:
+            # Numerically dependent margin set (near-duplicate inputs): the bookkeeping stopped
+            # half-way, so retrain on the samples before this one (rows are unchanged) and
+            # drop it. Counted in ``dropped_samples``; rare.
+            svr.fit(svr.X_[:-1], svr.y_[:-1])
+            self.dropped_samples += 1
 
     # ----- one minibatch-sized chunk ---------------------------------------------------
     def collect(self, n_steps: int) -> Dict[str, float]:
@@ -230,7 +248,7 @@ class SVRActorCriticAgent:
         return {"n_sv": float(sv["total"]), "n_sv_critic": float(sv["critic"]), "n_sv_actor": float(sv["actor"]),
                 "n_samples_critic": float(self.critic.n_samples_), "n_samples_actor": float(self.actor.n_samples_),
                 "collected_reward": rewards / n_steps, "goals_reached": float(goals),
-                "mean_abs_td_error": abs_delta / n_steps,
+                "mean_abs_td_error": abs_delta / n_steps, "dropped_samples": float(self.dropped_samples),
                 "temperature": float(getattr(self.exploration, "temperature", np.nan))}
 
     def snapshot(self) -> Dict[str, np.ndarray]:
@@ -242,6 +260,16 @@ class SVRActorCriticAgent:
                 out[f"{name}_dual_coef"] = svr.dual_coef_
                 out[f"{name}_intercept"] = np.float64(svr.intercept_)
         return out
+
+
+def _duplicate_of(svr: OnlineSVR, x: np.ndarray, tol: float = 1e-6) -> Optional[int]:
+    """Index of a training input of ``svr`` that its own RBF kernel cannot tell from ``x``
+    (k(x, x_i) > 1 − ``tol``), else None."""
+    if svr.n_samples_ == 0:
+        return None
+    k = RBFKernel(gamma=svr.gamma, bounds=svr.bounds)(svr.X_, np.atleast_2d(x))[:, 0]
+    i = int(np.argmax(k))
+    return i if k[i] > 1.0 - tol else None
 
 
 def run_svr_actor_critic(agent: SVRActorCriticAgent, n_chunks: int, chunk: int, start_states: np.ndarray,
