@@ -167,32 +167,12 @@ class GPTDConf:
 # Exploration (conf/exploration/) and agents (conf/agent/)
 # --------------------------------------------------------------------------------------
 @dataclass
-class EpsilonGreedyConf:
-    """ε-greedy with ε = max(end, start · factor^t); give ``factor`` or ``steps``."""
+class DecayConf:
+    """An exploration parameter decaying as max(end, start · factor^t); give ``factor`` or
+    ``steps`` (then factor = (end/start)^(1/steps)). See :class:`sbrl.policies.ExponentialDecay`."""
 
-    _target_: str = "sbrl.policies.EpsilonGreedy"
     start: float = 1.0
     end: float = 0.1
-    factor: Optional[float] = None
-    steps: Optional[int] = None
-
-    def __post_init__(self) -> None:
-        _require(0 < self.start <= 1, "start", f"must be in (0, 1] (got {self.start})")
-        _require(0 < self.end <= 1, "end", f"must be in (0, 1] (got {self.end})")
-        _require(self.factor is not None or self.steps is not None, "factor", "or steps must be set")
-        if self.factor is not None:
-            _require(0 < self.factor <= 1, "factor", f"must be in (0, 1] (got {self.factor})")
-        if self.steps is not None:
-            _positive(self, "steps")
-
-
-@dataclass
-class SoftmaxConf:
-    """Boltzmann exploration with temperature τ = max(end, start · factor^t)."""
-
-    _target_: str = "sbrl.policies.Softmax"
-    start: float = 3.0
-    end: float = 0.005
     factor: Optional[float] = None
     steps: Optional[int] = None
 
@@ -203,6 +183,27 @@ class SoftmaxConf:
             _require(0 < self.factor <= 1, "factor", f"must be in (0, 1] (got {self.factor})")
         if self.steps is not None:
             _positive(self, "steps")
+
+
+@dataclass
+class EpsilonGreedyConf(DecayConf):
+    """ε-greedy (:class:`sbrl.policies.EpsilonGreedy`); ε stays in (0, 1]."""
+
+    _target_: str = "sbrl.policies.EpsilonGreedy"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _require(self.start <= 1, "start", f"must be in (0, 1] (got {self.start})")
+        _require(self.end <= 1, "end", f"must be in (0, 1] (got {self.end})")
+
+
+@dataclass
+class SoftmaxConf(DecayConf):
+    """Boltzmann exploration (:class:`sbrl.policies.Softmax`), temperature τ decaying."""
+
+    _target_: str = "sbrl.policies.Softmax"
+    start: float = 3.0
+    end: float = 0.005
 
 
 @dataclass

@@ -306,6 +306,12 @@ class JobRun:
             status = "FAILED"
         try:
             self.flush()
+            if status == "FAILED":  # keep the traceback with the run: sweeps can swallow it
+                import traceback
+
+                text = "".join(traceback.format_exception(exc_type, exc, tb))
+                log.error("%s %s seed=%d failed:\n%s", self.figure, self.arm, self.seed, text)
+                self.log_text("error.txt", text)
         finally:
             with_retry(self.client.set_terminated, self.run_id, status=status)
         return False

@@ -198,6 +198,8 @@ def test_failing_job_ends_failed(tracking_store, monkeypatch):
     (run,) = job_runs(tracking_store, "fig-3.1")
     assert run.info.status == "FAILED"
     assert run.data.metrics == {"partial": 1.0}  # what it logged before failing is kept
+    error = tracking.client().download_artifacts(run.info.run_id, "error.txt", str(tracking_store_dir(tracking_store)))
+    assert "RuntimeError: boom" in Path(error).read_text()
 
 
 # --------------------------------------------------------------------------------------
@@ -238,6 +240,10 @@ def test_report_renders_every_claim(experiment, filled_store, tmp_path, monkeypa
         [tracking.client().get_experiment_by_name(figure).experiment_id],
         filter_string="tags.`sbrl.kind` = 'report'")
     assert reports and reports[0].info.status == "FINISHED"
+
+
+def tracking_store_dir(uri: str) -> Path:
+    return Path(uri[len("sqlite:///"):]).parent
 
 
 def _free_port() -> int:
