@@ -232,7 +232,7 @@ def test_report_renders_every_claim(experiment, filled_store, tmp_path, monkeypa
     claims = pd.read_csv(target / "claims.csv")
     assert list(claims.columns[:6]) == ["claim_id", "dissertation", "measured", "holds", "scale", "runs"]
     assert set(claims.claim_id) == set(module.CLAIMS)
-    assert set(claims.scale) == {"smoke"}
+    assert set(claims.scale) <= {"smoke"}  # (fig-4.9 has no claim of its own)
     assert not pd.read_csv(target / "data.csv").empty
     index = (tmp_path / "README.md").read_text()
     assert all(cid in index for cid in module.CLAIMS)
