@@ -14,6 +14,23 @@ from experiments._rl import run_minibatch_job
 
 CLAIMS = ("C-4.3-rvm-fewest-steps", "C-4.3-nn-oscillates", "C-4.3-gptd-stable-slower")
 LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
+COLORS = {"rvm": "tab:blue", "nn": "tab:orange", "gptd": "tab:green"}
+NOTES = """## What we found
+
+- **RVM-RL oscillates; neural fitted Q does not.** With c = 1 (section 4.2.1) the target FA
+  is replaced by every accepted minibatch RVM, so each greedy evaluation follows an RVM fitted
+  to one minibatch plus ~20 transferred RVs. Most minibatches give a policy that reaches the
+  goal in 70-90 steps from all ten start states, but now and then one (often a minibatch
+  dominated by a long unsuccessful stretch, whose Bellman targets vary little and so pass the
+  RMSE filter easily) breaks the policy for a start state, which then costs 1000 steps: the
+  late-phase std of RVM-RL comes from these single-minibatch collapses. The warm-started
+  network changes a little per minibatch and settles near the optimum. This is the opposite
+  of the dissertation's description (NN oscillating, RVM-RL stable).
+- **GPTD stays slow.** With the published γ_k = 0.01 the kernel is nearly constant over the
+  normalised state-action box; the ALD dictionary (ν = 0.1) keeps 3-4 bases, Q is almost
+  linear in (s, a), and its greedy policy reaches the goal from some start states only.
+- **Sparsity.** RVM-RL keeps about 20 RVs (the dissertation: 11.5 on average, Table 4.1).
+"""
 END, LATE = 10, 50  # minibatches averaged for "at the end"; window of the late phase
 
 run = run_minibatch_job
@@ -40,7 +57,7 @@ def report(runs):
     fig, (ax, ax_rv) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [2, 1]})
     for arm in ("rvm", "nn", "gptd"):
         if arm in curves:
-            plot_band(ax, *curves[arm], label=LABELS[arm])
+            plot_band(ax, *curves[arm], label=LABELS[arm], color=COLORS[arm])
     ax.set_xlabel("minibatch (1000 samples each)")
     ax.set_ylabel("steps to reach the goal (greedy)")
     ax.set_title(f"fig-4.3: mountain car ({runs.profile}, {len(runs)} runs; 95% bootstrap band)")
@@ -48,7 +65,7 @@ def report(runs):
     rv_curves = curves_by_arm(history, "n_rv")
     for arm in ("rvm", "gptd"):
         if arm in rv_curves:
-            plot_band(ax_rv, *rv_curves[arm], label=LABELS[arm])
+            plot_band(ax_rv, *rv_curves[arm], label=LABELS[arm], color=COLORS[arm])
     ax_rv.set_xlabel("minibatch")
     ax_rv.set_ylabel("number of bases (RVs / GPTD dictionary)")
     ax_rv.legend()
@@ -56,7 +73,7 @@ def report(runs):
 
     stats = late_statistics(curves, end=min(END, _n(curves)), late=min(LATE, _n(curves)))
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
-    return Rendered(figure=fig, data=data, claims=_claims(stats))
+    return Rendered(figure=fig, data=data, claims=_claims(stats), notes=NOTES)
 
 
 def _n(curves):

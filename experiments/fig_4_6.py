@@ -10,9 +10,9 @@ least 0.9 over the last 10 minibatches of the window.
 from __future__ import annotations
 
 from experiments._rl import run_minibatch_job
+from experiments.fig_4_3 import COLORS, LABELS  # the same arms, the same colours
 
 CLAIMS = ("C-4.6-rvm-balances", "C-4.6-baselines-need-more")
-LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
 NEAR_ONE, WINDOW = 0.9, 10
 
 run = run_minibatch_job
@@ -35,7 +35,7 @@ def report(runs):
     fig, ax = plt.subplots(figsize=(10, 4.8))
     for arm in ("rvm", "nn", "gptd"):
         if arm in curves:
-            plot_band(ax, *curves[arm], label=LABELS[arm])
+            plot_band(ax, *curves[arm], label=LABELS[arm], color=COLORS[arm])
     ax.axvline(100, color="grey", linestyle=":", linewidth=1)
     ax.set_xlabel("minibatch (1000 samples each)")
     ax.set_ylabel("average reward per step (greedy)")
