@@ -17,6 +17,22 @@ NEAR_ONE, WINDOW = 0.9, 10
 
 run = run_minibatch_job
 
+NOTES = """## What we found
+
+- **RVM-RL does not learn to balance in 100 minibatches here.** With c = 0.1 every accepted
+  minibatch RVM moves the target only a tenth of the way, and the union of snapshot bases
+  grows by ~20 RVs per minibatch to about 2000 (weights of old bases fade as 0.9^k but never
+  vanish); the greedy policy stays at an average reward of about 0.45 (the pole kept within
+  π/3 of upright for under half of the 1000 steps). Our pilots with the kernel 12× wider
+  (γ_k = 1 on [0, 1]-scaled inputs instead of standardised ones) did no better. The text
+  gives neither the RMSE threshold τ nor the normalisation bounds of the velocities, which
+  both shape what the minibatch RVMs can fit; we have not found a setting that reproduces
+  Figure 4.6's curve.
+- **Neural fitted Q learns it** (10 hidden units × 2, 80 SCG iterations), reaching an
+  average reward of 1.0; GPTD with the published γ_k = 1e-5 has a nearly constant kernel
+  and a handful of bases, and does not.
+"""
+
 
 def level_at(values, minibatch: int, window: int = WINDOW) -> float:
     """Mean over runs of the mean reward over the ``window`` minibatches ending at ``minibatch``
@@ -60,4 +76,4 @@ def report(runs):
               f"NN {nn_half:.3f} at {half}, {nn_full:.3f} at {full}; GPTD {g_half:.3f} at {half}, {g_full:.3f} at {full}",
               bool(nn_half < NEAR_ONE and g_half < NEAR_ONE and nn_full >= NEAR_ONE and g_full >= NEAR_ONE)),
     ]
-    return Rendered(figure=fig, data=data, claims=claims)
+    return Rendered(figure=fig, data=data, claims=claims, notes=NOTES)

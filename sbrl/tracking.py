@@ -40,6 +40,8 @@ from sbrl import REPO_ROOT
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
+# Reports download many small artifacts; MLflow's per-download progress bar is noise there.
+os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
 
 #: Tag names (MLflow's own ``mlflow.*`` tags are set beside them).
 TAG_FIGURE = "sbrl.figure"
