@@ -28,9 +28,10 @@ NOTES = """## What we found
   gives neither the RMSE threshold τ nor the normalisation bounds of the velocities, which
   both shape what the minibatch RVMs can fit; we have not found a setting that reproduces
   Figure 4.6's curve.
-- **Neural fitted Q learns it** (10 hidden units × 2, 80 SCG iterations), reaching an
-  average reward of 1.0; GPTD with the published γ_k = 1e-5 has a nearly constant kernel
-  and a handful of bases, and does not.
+- **Neural fitted Q learns it** (10 hidden units × 2, 80 SCG iterations): an average reward
+  of 0.85 over minibatches 91-100 and 0.91 over 191-200, the dissertation's "not within 100,
+  by 200" for NN. GPTD with the published γ_k = 1e-5 has a nearly constant kernel and a
+  handful of bases, and stays at 0.41 throughout, so the claim fails on GPTD.
 """
 
 
