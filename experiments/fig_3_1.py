@@ -60,7 +60,7 @@ def run(cfg: DictConfig, run) -> None:
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Claim, Rendered, curves_by_arm, plot_band
+    from sbrl.report import Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["rms", "n_rv"])
     arms = [a for a in ARMS if a in runs.arms]

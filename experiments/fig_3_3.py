@@ -18,7 +18,6 @@ window.
 
 from __future__ import annotations
 
-import numpy as np
 
 from experiments._online import late_stats, late_window, logged_constant, plot_mean_std, run_online_job, tidy_data
 

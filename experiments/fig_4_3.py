@@ -8,7 +8,6 @@ bootstrap band. "At the end" and "late phase" mean the last 10 and the last 50 m
 
 from __future__ import annotations
 
-import numpy as np
 
 from experiments._rl import run_minibatch_job
 
@@ -50,7 +49,7 @@ def late_statistics(curves, end: int = END, late: int = LATE):
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Claim, Rendered, curves_by_arm, plot_band
+    from sbrl.report import Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["steps", "n_rv"])
     curves = curves_by_arm(history, "steps")

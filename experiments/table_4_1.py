@@ -94,7 +94,7 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Rendered, curves_by_arm, plot_band
+    from sbrl.report import Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history([*SV_KEYS, "steps", "run_seconds", "run_cpu_seconds", "max_samples"])
     sv = final_values(history, list(SV_KEYS))
@@ -121,7 +121,6 @@ def report(runs):
     grid = fig.add_gridspec(1, 3, width_ratios=[1.55, 1, 1])
     ax_table, ax_growth, ax_steps = (fig.add_subplot(grid[0, i]) for i in range(3))
     _draw_table(ax_table, stats, rv_stats, runs.profile)
-    curves = curves_by_arm(history, "n_sv")
     arm = runs.arms[0]
     for key, label in (("n_sv", "SVR-RL: critic + actor SVs"), ("n_sv_critic", "critic SVs"),
                        ("n_sv_actor", "actor SVs")):

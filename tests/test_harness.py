@@ -143,12 +143,14 @@ def _start_long_job(uri, tmp_path, seed):
     return subprocess.Popen(args, env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 
-def _wait_for_running(uri, seed, process, timeout=120):
+def _wait_for_running(uri, seed, process, timeout=180):
+    """The run id once the job is RUNNING and has logged metrics: its training loop runs
+    (numba compilation, which defers signals, is over)."""
     deadline = time.time() + timeout
     while time.time() < deadline:
         assert process.poll() is None, process.stderr.read().decode()[-2000:]
         for run in job_runs(uri, "fig-3.1"):
-            if run.data.tags.get("sbrl.seed") == str(seed) and run.info.status == "RUNNING":
+            if run.data.tags.get("sbrl.seed") == str(seed) and run.info.status == "RUNNING" and run.data.metrics:
                 return run.info.run_id
         time.sleep(0.5)
     raise AssertionError("the job never started its run")

@@ -11,7 +11,7 @@ normalised RBF kernel sees it on the same [0, 1] scale as the state.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence, Tuple
+from typing import Callable, Sequence, Tuple
 
 import gymnasium as gym
 import numpy as np

@@ -750,7 +750,6 @@ if _njit is not None:
             for i in range(j + 1, M):
                 Uinv[i, j] = 0.0
         log_det = 0.0
-        gamma_sum = 0.0
         for i in range(M):
             log_det += np.log(U[i, i])
             for j in range(i, M):

@@ -15,7 +15,6 @@ runs compiled (numba): it is the action-selection cost of every environment step
 
 from __future__ import annotations
 
-from typing import Optional, Sequence, Tuple
 
 import numpy as np
 from numba import njit
