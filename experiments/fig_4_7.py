@@ -60,4 +60,7 @@ def report(runs):
                   f"max |θ-π| median {data['max_abs_angle_error'].median():.2f} rad",
                   bool(share >= 0.8), note=f"per run: |x| < {CENTRE} m and |θ-π| < π/3 at all 1000 steps; "
                                           "holds if at least 80% of runs do")
-    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim])
+    notes = ("The claim fails because the trajectory is that of fig-4.6's RVM-RL agents, which did not "
+             "learn to balance (average reward about 0.48 after 100 minibatches; see fig-4.6's notes): the "
+             "pole falls within the first steps and the cart runs to the end of the track.")
+    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim], notes=notes)

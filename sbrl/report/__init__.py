@@ -191,6 +191,11 @@ def claims_frame(claims: Iterable[Claim], scale: str, runs: int) -> pd.DataFrame
     return pd.DataFrame(rows, columns=CLAIM_COLUMNS)
 
 
+def _cell(text) -> str:
+    """A markdown table cell: a literal '|' (as in |x|) must not end the cell."""
+    return str(text).replace("|", "\\|")
+
+
 def _holds_text(value) -> str:
     if value is None or (isinstance(value, float) and np.isnan(value)):
         return "undecided"
@@ -237,7 +242,7 @@ def _figure_readme(figure: str, module, runs: Runs, claims: pd.DataFrame, notes:
              f"Scale: **{runs.profile}**, {len(runs)} runs ({', '.join(runs.arms)}).", "",
              "| claim | dissertation | measured | verdict |", "|---|---|---|---|"]
     for row in claims.itertuples(index=False):
-        lines.append(f"| {row.claim_id} | {row.dissertation} | {row.measured} | {_holds_text(row.holds)} |")
+        lines.append(f"| {row.claim_id} | {_cell(row.dissertation)} | {_cell(row.measured)} | {_holds_text(row.holds)} |")
     notes_by_claim = [(r.claim_id, r.note) for r in claims.itertuples(index=False) if r.note]
     if notes_by_claim:
         lines += ["", "## Notes on the claims", ""]
@@ -266,8 +271,8 @@ def write_index(out_dir: Path = REPORTS_DIR) -> Path:
     for frame in frames:
         for row in frame.itertuples(index=False):
             holds = None if pd.isna(row.holds) else row.holds
-            lines.append(f"| [{row.figure}]({row.figure}/README.md) | {row.claim_id} | {row.dissertation} | "
-                         f"{row.measured} | {_holds_text(holds)} | {row.scale} | {row.runs} |")
+            lines.append(f"| [{row.figure}]({row.figure}/README.md) | {row.claim_id} | {_cell(row.dissertation)} | "
+                         f"{_cell(row.measured)} | {_holds_text(holds)} | {row.scale} | {row.runs} |")
     index = out_dir / "README.md"
     out_dir.mkdir(parents=True, exist_ok=True)
     index.write_text("\n".join(lines) + "\n")
