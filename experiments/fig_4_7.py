@@ -62,5 +62,5 @@ def report(runs):
                                           "holds if at least 80% of runs do")
     notes = ("The claim fails because the trajectory is that of fig-4.6's RVM-RL agents, which did not "
              "learn to balance (average reward about 0.48 after 100 minibatches; see fig-4.6's notes): the "
-             "pole falls within the first steps and the cart runs to the end of the track.")
+             "pole falls (max |θ-π| reaches π) and the cart reaches the end of the track (max |x| 2.4 m).")
     return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim], notes=notes)
