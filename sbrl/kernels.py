@@ -32,6 +32,7 @@ Kernels are small scikit-learn style objects: constructor arguments are plain Py
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from typing import Any, Dict, Optional, Sequence, Union
 
 import numpy as np
@@ -71,20 +72,20 @@ def _as_2d(X: Any, name: str) -> np.ndarray:
     return X
 
 
-class Kernel(BaseEstimator):
+class Kernel(BaseEstimator, ABC):
     """Base class: a positive (semi-)definite function k(x, y) on rows of 2-D arrays."""
 
-    def __call__(self, X: Any, Y: Any = None) -> np.ndarray:  # pragma: no cover - abstract
+    @abstractmethod
+    def __call__(self, X: Any, Y: Any = None) -> np.ndarray:
         """Kernel matrix K[i, j] = k(X[i], Y[j]) of shape (n, m); ``Y=None`` means ``Y=X``."""
-        raise NotImplementedError
 
-    def gradient(self, x: Any, Y: Any) -> np.ndarray:  # pragma: no cover - abstract
+    @abstractmethod
+    def gradient(self, x: Any, Y: Any) -> np.ndarray:
         """G[j] = ∂k(x, Y[j]) / ∂x for one point ``x`` of shape (d,): an (m, d) array."""
-        raise NotImplementedError
 
-    def diag(self, X: Any) -> np.ndarray:  # pragma: no cover - abstract
+    @abstractmethod
+    def diag(self, X: Any) -> np.ndarray:
         """k(X[i], X[i]) for every row: shape (n,)."""
-        raise NotImplementedError
 
     def to_dict(self) -> Dict[str, Any]:
         """A JSON-ready description; :func:`kernel_from_dict` rebuilds the kernel."""
