@@ -3,7 +3,8 @@
 Streams N samples (default 10,000) one ``partial_fit`` at a time into an oRVM (l = 0) and a
 boRVM (l = 10), as online RVM-RL does (with the RV-target refresh of Algorithm 1), and
 prints the mean time per update over windows of samples next to the number of stored
-samples (RVs + buffer). The update cost should follow the stored count, not the number of
+samples (RVs + buffer); the boRVM also with β from the stored samples only
+(``beta_memory=0``, chapter 3's RL setting). The update cost should follow the stored count, not the number of
 samples seen. The stream is a noisy smooth function of a 2-D input in random order, like the
 state-action inputs of an RL agent.
 
@@ -33,8 +34,8 @@ def stream(n: int, seed: int = 0):
     return X, y
 
 
-def run(buffer_size: int, X, y, window: int, refresh: bool = True):
-    fa = OnlineRVM(buffer_size=buffer_size, gamma=10.0, bounds=[[0, 0], [1, 1]])
+def run(buffer_size: int, X, y, window: int, refresh: bool = True, beta_memory=None):
+    fa = OnlineRVM(buffer_size=buffer_size, gamma=10.0, bounds=[[0, 0], [1, 1]], beta_memory=beta_memory)
     rows = []
     t_window, n_stored = 0.0, []
     for i in range(len(X)):
@@ -56,8 +57,10 @@ def main() -> None:
     p.add_argument("--profile", action="store_true")
     args = p.parse_args()
     X, y = stream(args.samples)
-    for name, l in (("oRVM (l = 0)", 0), ("boRVM (l = 10)", 10)):
-        rows = run(l, X, y, args.window)
+    variants = (("oRVM (l = 0)", 0, None), ("boRVM (l = 10)", 10, None),
+                ("boRVM (l = 10), β from the stored samples (beta_memory = 0, as online RVM-RL)", 10, 0))
+    for name, l, memory in variants:
+        rows = run(l, X, y, args.window, beta_memory=memory)
         print(f"\n{name}: {args.samples} samples, partial_fit(refresh_targets=True) one at a time")
         print(f"{'samples seen':>12} {'ms/update':>10} {'stored (RV+buffer)':>19} {'RVs':>5} {'iter':>5}")
         for seen, ms, stored, n_rv, n_iter in rows:

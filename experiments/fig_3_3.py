@@ -118,7 +118,7 @@ def _claims(stats):
             note += "; fails for " + ", ".join(f"{size_of(a)} states" for a in small if not stats[a]["converged"])
             if any(stats[a]["late_rv"] < 5 for a in small if not stats[a]["converged"]):
                 note += " (late mean #RV " + ", ".join(f"{stats[a]['late_rv']:.1f}" for a in small) + \
-                        ": the online RVM loses its RVs, see the pilot and the trace in the notes)"
+                        ": the online RVM loses its RVs; see the notes)"
         claims.append(Claim("C-3.3-small-learn", "sizes <= 40 converge to an almost optimal policy",
                             "; ".join(_fmt(a, stats[a]) for a in small), ok, note=note))
     else:
@@ -151,19 +151,21 @@ def _notes(stats):
              "is below 1, hence the curves relative to the DP optimum over 500-step episodes.",
              "- Each episode starts from a uniform random state (the env's start distribution); ε decays "
              "per episode from 1 to 0.01 over the 500 episodes.",
-             "- boRVM l = 10, RBF γ_k = 100 on (state index, action) normalised to [0, 1]² "
-             "(pilot in conf/arm/fig_3_3/n21.yaml), the OnlineRVM's own β estimation.",
+             "- boRVM l = 10, RBF γ_k = 30 on (state index, action) standardised by the chain's bounds "
+             "(sbrl.kernels; pilot in conf/arm/fig_3_3/n21.yaml).",
+             "- β from the stored samples only (RVs and buffer; `fa.beta_memory=0`, the orvm_rl default): eq. 2.14 "
+             "on the oRVM's Φ. See below for why not the pooled estimate the OnlineRVM uses for regression.",
              "- Greedy evaluation: exact (transition table), from every state, every 10 episodes.",
-             "", "## What the pilot showed about the collapse (21 states, seed 0, 40 episodes, ε 1 → 0.01 over 40)", "",
-             "- As configured (Algorithm 1: RV targets refreshed before every update, the OnlineRVM's own β): "
-             "0–4 RVs most of the time, greedy reward 0. With `agent.refresh_targets=false`: greedy 0.90 of "
-             "0.896 possible, ~40 RVs. With a fixed noise precision (`fa.fit_beta=false fa.beta_init=100`): greedy "
-             "0.90, ~32 RVs. Kernel widths 1, 10 and 100 all collapse as configured.",
-             "- Trace of the collapse: when the agent first reaches the goal, the TD targets there grow fast "
-             "(max Q at the goal 1 → 15–18 within an episode). The OnlineRVM reads the changing targets as noise: "
-             "its β (pooled over every forgotten residual, which is never forgotten) drops from ~4000 to ~3, and "
-             "with the refreshed targets the low-β model prunes its RVs within one or two episodes; with no RV left "
-             "Q ≡ 0, the refreshed targets are 0 and nothing brings the values back until the goal is found again.",
-             "- The chain's absorbing ends make this worse: an episode that reaches an end feeds hundreds of "
-             "zero-reward samples at one input."]
+             "", "## Why β comes from the stored samples", "",
+             "- For fixed regression targets (fig-3.1) the OnlineRVM pools the residuals of every forgotten sample into "
+             "β. Under Algorithm 1 that estimate collapses: when the agent first reaches the goal the TD targets "
+             "there grow fast (max Q at the goal 1 → 15–18 within an episode), the stale residuals of forgotten "
+             "samples keep β low for the rest of the run (≈ 4000 → 3), and with the refreshed RV targets the low-β "
+             "model prunes its RVs; with no RV left Q ≡ 0 and the refreshed targets are 0.",
+             "- Pilot, 21 states, seed 0, 100 episodes (ε 1 → 0.01 over the 100; γ_k = 100): pooled β (`fa.beta_memory=null`) "
+             "0 RVs for most of the run, greedy 0.001–0.05 of 0.896; a 100- or 1000-sample memory of forgotten residuals, "
+             "the same; stored samples only: greedy 0.896 (optimal) at episodes 10–70, then oscillating. Earlier pilots: "
+             "without the RV-target refresh (`agent.refresh_targets=false`) or with a fixed β = 100 "
+             "(`fa.fit_beta=false fa.beta_init=100`) the chain also learns.",
+             "- The chain's absorbing ends add long zero-reward stretches at one input."]
     return "\n".join(rows)

@@ -124,7 +124,7 @@ def _claims(stats):
         note = (f"good = greedy reward per step, mean over runs and the evaluations of episodes {by - w + 1}-{by}, "
                 f">= {GOOD:.0%} of the best switching-line controller's ({stats[morvm[0]]['reference']:.3f} per step)")
         if not ok:
-            note += "; fails: see the pilot and the collapse mechanism in the notes"
+            note += "; fails: see the per-arm table and the pilots in the notes"
         claims.append(Claim("C-3.4-morvm-learns", "moRVM-RL reaches a good policy within 200 episodes (both selections)",
                             measured, ok, note=note))
         in_range = all(PAPER_RVS[a][1] <= stats[a]["bases_mean"] <= PAPER_RVS[a][2] for a in morvm)
@@ -168,19 +168,21 @@ def _notes(stats):
              "- Absorbing walls (the dissertation's equations, the env default): a marble that reaches x = ±5 "
              "stays there with v = 0 and earns 0 for the rest of the episode.",
              "- Start: x ~ U(−5, 5), v = 0 at every episode (the env's distribution); exploration decays once per episode.",
-             "- moRVM-RL: one boRVM (l = 10) per action on (x, v) normalised to [0, 1]², RBF γ_k = 1; only the "
-             "output of the action taken learns from a sample, re-estimating its own β (section 3.2).",
-             "- GPTD: GPSARSA on (x, v, a) normalised to [0, 1]³, ν = 0.01, σ0 = 0.1, γ_k = 1 (as moRVM; pilot in conf/arm/fig_3_4/morvm_egreedy.yaml), ε-greedy 1 → 0.1.",
+             "- moRVM-RL: one boRVM (l = 10) per action on (x, v) standardised by the env's bounds (sbrl.kernels), "
+             "RBF γ_k = 1; only the output of the action taken learns from a sample, re-estimating its own β from "
+             "its stored samples (`fa.beta_memory=0`, the morvm_rl default; why: the fig-3.3 notes).",
+             "- GPTD: GPSARSA on (x, v, a) standardised by the bounds, ν = 0.01, σ0 = 0.1, γ_k = 1 (as moRVM; pilot "
+             "in conf/arm/fig_3_4/morvm_egreedy.yaml), ε-greedy 1 → 0.1.",
              "- Greedy evaluation every 10 episodes from 10 fixed start states; reference = the best switching-line "
              "controller a = −sign(x + c v), c ∈ [0, 6], on the same states.",
-             "", "## Pilot (seed 0, 40 episodes of 500 steps, exploration decayed over the 40)", "",
-             "- moRVM-RL with ε-greedy ends with 0 RVs at γ_k = 1, 3, 10, 30 (13 at 100) and earns ≤ 0.07 per "
-             "step; softmax at γ_k = 1 reaches 0.43 in episodes 9–16 and falls back. Without the RV-target "
-             "refresh (`agent.refresh_targets=false`) or with a fixed β = 100 (`fa.fit_beta=false "
-             "fa.beta_init=100`) it keeps 60–230 RVs but still does not learn in 40 episodes (γ_k = 1, 10, 100).",
+             "", "## Pilots (500-episode exploration schedule)", "",
+             "- ε-greedy, seed 0: greedy 0.88 of the reference at episode 180. Seed 1: 0.95 at episode 300, then every "
+             "output's β falls below 0.01 and the greedy reward to 0.01 by episode 400. Softmax, seed 0: 0.76 at "
+             "episode 200; seed 1: at most 0.02 except 0.68 at episode 450.",
+             "- With β pooled over every forgotten residual (`fa.beta_memory=null`) the ε-greedy outputs lose all their "
+             "RVs (seed 0, 200 episodes); an earlier 40-episode pilot with it found no width (γ_k = 1, 3, 10, 30) that "
+             "kept its RVs. Without the RV-target refresh or with a fixed β = 100 the outputs kept 60–230 RVs but did "
+             "not learn in 40 episodes.",
              "- Online GPTD learns at every width tried (γ_k = 1, 3, 10: greedy 95–98% of the reference after 40 "
-             "episodes) with 54, 105 and 224 bases.",
-             "- The collapse of the moRVM outputs has the mechanism traced in the fig-3.3 notes: TD targets that "
-             "change as Q is learned lower each output's β, and with refreshed targets the low-β model prunes its "
-             "RVs. Absorbing walls add long zero-reward stretches at one input."]
+             "episodes) with 54, 105 and 224 bases."]
     return "\n".join(rows)

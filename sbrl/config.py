@@ -50,6 +50,11 @@ def _non_negative(obj: Any, *names: str) -> None:
         _require(value >= 0, name, f"must be >= 0 (got {value})")
 
 
+def _beta_memory(obj: Any) -> None:
+    m = obj.beta_memory
+    _require(m is None or m == 0 or m >= 1, "beta_memory", f"must be null, 0 or >= 1 (got {m})")
+
+
 def _check_bounds(bounds: Any, key: str = "bounds") -> None:
     """``bounds`` is None or a pair (lower, upper) of equal-length sequences, lower < upper."""
     if bounds is None:
@@ -319,30 +324,40 @@ class CurveDataConf:
 @dataclass
 class OnlineRVMRLConf(OnlineRVMConf):
     """``fa=orvm_rl`` (schema-only option, no YAML): :class:`sbrl.fa.OnlineRVM` as the FA of
-    online RVM-RL, with its noise-precision handling exposed (``beta_init``, ``fit_beta``;
-    see the OnlineRVM docstring). Arms set the kernel width and buffer size."""
+    online RVM-RL, with its noise-precision handling exposed (``beta_init``, ``fit_beta``,
+    ``beta_memory``; see the OnlineRVM docstring). Arms set the kernel width and buffer size.
+
+    ``beta_memory`` is 0 here: β is estimated from the stored samples only (eq. 2.14 on the
+    oRVM's Φ of RVs and buffer), not from the residuals of forgotten samples, which under
+    Algorithm 1's refreshed TD targets are stale and make β collapse (OnlineRVM docstring;
+    pilots in conf/arm/fig_3_3/n21.yaml)."""
 
     beta_init: Optional[float] = None
     fit_beta: bool = True
+    beta_memory: Optional[float] = 0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.beta_init is not None:
             _positive(self, "beta_init")
+        _beta_memory(self)
 
 
 @dataclass
 class MultiOutputRVMRLConf(MultiOutputRVMConf):
     """``fa=morvm_rl``: :class:`sbrl.fa.MultiOutputRVM` as moRVM-RL's FA (eq. 3.1), one output
-    per action (``n_outputs`` None: set from the env), with ``beta_init``/``fit_beta``."""
+    per action (``n_outputs`` None: set from the env), with ``beta_init``/``fit_beta``/``beta_memory``
+    (``beta_memory`` 0, as :class:`OnlineRVMRLConf`)."""
 
     beta_init: Optional[float] = None
     fit_beta: bool = True
+    beta_memory: Optional[float] = 0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.beta_init is not None:
             _positive(self, "beta_init")
+        _beta_memory(self)
 
 
 @dataclass

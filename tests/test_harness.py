@@ -52,6 +52,7 @@ BAD_INPUT = [
     (["experiment=fig_9_9"], "fig_9_9"),
     (["experiment=fig_3_1", "profile=huge"], "profile"),
     (["-m", "experiment=fig_3_1", "seed=0,1", "fa.buffer_size=-3"], "fa.buffer_size"),
+    (["experiment=fig_3_3", "fa.beta_memory=0.5"], "fa.beta_memory"),
 ]
 
 

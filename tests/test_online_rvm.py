@@ -148,6 +148,30 @@ def test_snapshot_mid_stream_resumes_identically(tmp_path):
     assert load_npz(tmp_path / "e.npz").predict(np.zeros((1, 1)))[0] == 0.0
 
 
+@pytest.mark.parametrize("memory", [None, 5.0, 0])
+def test_beta_memory_discounts_the_forgotten_residuals(memory):
+    """n_f ← λ n_f + n_gone and RSS_f ← λ RSS_f + RSS_gone per sample (λ = 1 − 1/m; None: 1;
+    0: nothing pooled), where the forgotten samples' residuals are those under the model
+    fitted with them."""
+    lam = {None: 1.0, 5.0: 0.8, 0: 0.0}[memory]
+    X, y = sorted_sinc(6, n=60)
+    m = OnlineRVM(buffer_size=2, gamma=GAMMA, beta_memory=memory)
+    n_f = rss_f = 0.0
+    pooled = 0
+    for i in range(len(X)):
+        before_X = np.vstack([m.stored_X_, X[i : i + 1]]) if i else X[:1]
+        before_t = np.append(m.stored_t_, y[i]) if i else y[:1]
+        m.partial_fit(X[i : i + 1], y[i : i + 1])
+        gone = np.array([not np.any(np.all(m.stored_X_ == x, axis=1)) for x in before_X])
+        r = before_t[gone] - m.predict(before_X[gone]) if gone.any() else np.zeros(0)
+        n_f = lam * n_f + (gone.sum() if lam else 0)
+        rss_f = lam * rss_f + (float(r @ r) if lam else 0.0)
+        pooled += int(gone.sum())
+        assert m.forgotten_n_ == pytest.approx(n_f, rel=1e-12, abs=1e-12)
+        assert m.forgotten_rss_ == pytest.approx(rss_f, rel=1e-8, abs=1e-12)
+    assert pooled > 20  # the stream did forget samples
+
+
 def test_online_validation():
     m = stream(OnlineRVM(gamma=GAMMA), *sorted_sinc(n=10))
     with pytest.raises(ValueError, match="X has 2 features, but OnlineRVM is expecting 1"):
@@ -156,6 +180,9 @@ def test_online_validation():
         m.partial_fit(np.zeros((1, 1)), np.array([np.nan]))
     with pytest.raises(ValueError, match="buffer_size"):
         OnlineRVM(buffer_size=-1).partial_fit(np.zeros((1, 1)), np.zeros(1))
+    for bad in (0.5, -1, float("inf"), "x", True):
+        with pytest.raises(ValueError, match="beta_memory"):
+            OnlineRVM(beta_memory=bad).partial_fit(np.zeros((1, 1)), np.zeros(1))
     assert clone(m).get_params() == m.get_params()
 
 

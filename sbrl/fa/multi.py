@@ -68,7 +68,7 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         Updates of a single output (``output=k``) always re-estimate that output's own β."""
         + _DOC_COMMON
         + _DOC_SEQUENTIAL_STOP
-        + """    beta_init, fit_beta : as :class:`sbrl.fa.OnlineRVM`.
+        + """    beta_init, fit_beta, beta_memory : as :class:`sbrl.fa.OnlineRVM`.
 
     Attributes
     ----------
@@ -92,6 +92,7 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         tol: float = 1e-5,
         beta_init: Optional[float] = None,
         fit_beta: bool = True,
+        beta_memory: Optional[float] = None,
     ):
         self.n_outputs = n_outputs
         self.buffer_size = buffer_size
@@ -104,6 +105,7 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         self.tol = tol
         self.beta_init = beta_init
         self.fit_beta = fit_beta
+        self.beta_memory = beta_memory
 
     # -- construction ------------------------------------------------------------------
     def _member_params(self) -> dict:

@@ -38,6 +38,21 @@ added to a running sum, and β maximises the stored samples' evidence times the 
 of those forgotten residuals, ½[n_f log β − β RSS_f] (:func:`sbrl.fa.rvm.pooled_beta_update`
 with ``extra_n``/``extra_rss``). So β estimates the noise from every sample seen, at O(1)
 extra memory.
+
+That is right for a fixed regression target, not for the TD targets of online RVM-RL
+(Algorithm 1): there the targets of the stored samples are refreshed to the current Q before
+each update, while a forgotten residual stays measured against the target of its time. When
+the targets jump (the first visits to a goal raise Q by an order of magnitude) those stale
+residuals dominate the sum for the rest of the run, β collapses (σ far above the Q
+differences between actions), every basis is pruned and the agent stops learning. With
+``beta_memory = m`` the pooled count and residual sum are discounted by λ = 1 − 1/m per
+sample seen, n_f ← λ n_f + n_gone, RSS_f ← λ RSS_f + RSS_gone: the exponential forgetting of
+recursive least squares, so β estimates the noise of about the last m samples. m = 0 keeps
+the stored samples only, the literal reading of eq. 2.14 on oRVM's Φ. Online RVM-RL uses
+m = 0 (:class:`sbrl.config.OnlineRVMRLConf`): with refreshed targets every stored target
+but the new one is the model's own prediction, so β follows the current TD errors; in the
+chain pilots (conf/arm/fig_3_3/) memories of 10, 100 and 1000 samples still lost the RVs,
+m = 0 did not. On fixed regression targets (the sinc above) m = 0 is the poor choice.
 """
 
 from __future__ import annotations
@@ -86,8 +101,14 @@ class OnlineRVM(BaseRVM):
         Noise precision before the first sample is fitted; None: 1 / (0.1·|t₀|)² from the
         first target. It is also the prior β of the empty model (1.0 if None).
     fit_beta : bool, default=True
-        Re-estimate β after each sample from *every* sample seen (see the module doc);
-        False keeps the starting β.
+        Re-estimate β after each sample from the stored samples and the forgotten samples'
+        residuals (see the module doc); False keeps the starting β.
+    beta_memory : float or None, default=None
+        How long a forgotten sample's residual informs β, in samples seen: None, for ever
+        (every sample seen counts equally); m > 0, exponentially forgotten with factor
+        λ = 1 − 1/m per sample (an effective window of about m samples); 0, not at all (β
+        from the stored samples only). A finite memory is for targets that change, such as
+        the TD targets of online RVM-RL (see the module doc).
 
     Attributes
     ----------
@@ -98,7 +119,8 @@ class OnlineRVM(BaseRVM):
     stored_alpha_ : (n_stored,) α of each stored sample's basis (inf for buffer samples)
     gram_ : (n_stored, n_stored) the stored kernel matrix — the whole memory of the model
     n_samples_seen_ : samples streamed so far;  n_iter_ : iterations at the last sample
-    forgotten_n_, forgotten_rss_ : count and residual sum of squares of forgotten samples
+    forgotten_n_, forgotten_rss_ : (discounted) count and residual sum of squares of the
+        forgotten samples
     """
     )
 
@@ -125,6 +147,7 @@ class OnlineRVM(BaseRVM):
         tol: float = 1e-5,
         beta_init: Optional[float] = None,
         fit_beta: bool = True,
+        beta_memory: Optional[float] = None,
     ):
         self.buffer_size = buffer_size
         self.kernel = kernel
@@ -135,6 +158,7 @@ class OnlineRVM(BaseRVM):
         self.tol = tol
         self.beta_init = beta_init
         self.fit_beta = fit_beta
+        self.beta_memory = beta_memory
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -202,7 +226,7 @@ class OnlineRVM(BaseRVM):
 
     def _prepare(self) -> None:
         """Validate hyperparameters and create the empty memory on first use."""
-        hyper = (self.max_iter, self.tol, self.bias, self.beta_init, self.buffer_size)
+        hyper = (self.max_iter, self.tol, self.bias, self.beta_init, self.buffer_size, self.beta_memory)
         cache = fast_cache(self)
         checked = cache.get("hyper")
         if checked is None or any(a is not b for a, b in zip(hyper, checked)):
@@ -211,6 +235,7 @@ class OnlineRVM(BaseRVM):
             l = self.buffer_size
             if isinstance(l, bool) or not isinstance(l, (int, np.integer)) or l < 0:
                 raise ValueError(f"buffer_size must be an integer >= 0 (got {l!r})")
+            forgetting_factor(self.beta_memory)  # validates
             cache["hyper"] = hyper
         if not hasattr(self, "stored_X_"):
             self.kernel_ = resolve_kernel(self)
@@ -222,7 +247,7 @@ class OnlineRVM(BaseRVM):
             self.stored_alpha_ = np.zeros(0)
             self.gram_ = np.zeros((0, 0))
             self.intercept_alpha_ = np.inf
-            self.forgotten_n_ = 0
+            self.forgotten_n_ = 0.0
             self.forgotten_rss_ = 0.0
         elif not hasattr(self, "kernel_"):
             self.kernel_ = resolve_kernel(self)
@@ -335,12 +360,18 @@ class OnlineRVM(BaseRVM):
         # -- decremental step ------------------------------------------------------------
         rv = np.isfinite(new_alpha)
         keep = self._select_buffer(rv)
+        lam = forgetting_factor(self.beta_memory)
+        if lam != 1.0:
+            # older forgotten residuals count for less: one factor λ per sample seen
+            self.forgotten_n_ *= lam
+            self.forgotten_rss_ *= lam
         if not keep.all():
-            # the forgotten samples' residuals under the model just fitted keep informing β
             gone = ~keep
-            r = fit.residuals[gone]
-            self.forgotten_n_ += int(gone.sum())
-            self.forgotten_rss_ += float(r @ r)
+            if lam:
+                # the forgotten samples' residuals under the model just fitted keep informing β
+                r = fit.residuals[gone]
+                self.forgotten_n_ += int(gone.sum())
+                self.forgotten_rss_ += float(r @ r)
             idx = np.flatnonzero(keep)
             self.gram_ = self.gram_[np.ix_(idx, idx)]
             self.stored_X_ = self.stored_X_[idx]
@@ -357,7 +388,7 @@ class OnlineRVM(BaseRVM):
     def _set_batch_solution(self, X: np.ndarray, t: np.ndarray, st: SequentialSparseBayes, n_iter: int) -> None:
         """Become the model a batch fit on (X, t) found (used by MultiOutputRVM.fit): the RVs
         are stored with their targets, every other sample is forgotten (its residual kept for
-        β), and the buffer starts empty."""
+        β unless ``beta_memory`` is 0), and the buffer starts empty."""
         self._reset()
         self._prepare()
         n = X.shape[0]
@@ -377,8 +408,10 @@ class OnlineRVM(BaseRVM):
         self.gram_ = self.kernel_(self.stored_X_, self.stored_X_) if len(rv) else np.zeros((0, 0))
         gone = np.ones(n, dtype=bool)
         gone[rv] = False
+        if not forgetting_factor(self.beta_memory):
+            gone[:] = False  # beta_memory = 0: β from the stored samples only
         r = t[gone] - self.predict(X[gone]) if gone.any() else np.zeros(0)
-        self.forgotten_n_ = int(gone.sum())
+        self.forgotten_n_ = float(gone.sum())
         self.forgotten_rss_ = float(r @ r)
         self.n_samples_seen_ = n
         self.buffer_ = self.stored_X_[:0]
@@ -402,6 +435,19 @@ class OnlineRVM(BaseRVM):
         keep = np.ones(len(rv), dtype=bool)
         keep[cand[order]] = False
         return keep
+
+
+def forgetting_factor(beta_memory: Optional[float]) -> float:
+    """λ of ``beta_memory`` (see :class:`OnlineRVM`): 1 for None, 0 for 0, else 1 − 1/m."""
+    if beta_memory is None:
+        return 1.0
+    try:
+        m = float(beta_memory)
+    except (TypeError, ValueError):
+        m = float("nan")
+    if isinstance(beta_memory, bool) or not (m == 0.0 or m >= 1.0) or not np.isfinite(m):
+        raise ValueError(f"beta_memory must be None, 0 or a finite number >= 1 (got {beta_memory!r})")
+    return 0.0 if m == 0.0 else 1.0 - 1.0 / m
 
 
 class _Problem(NamedTuple):
