@@ -135,8 +135,12 @@ def _notes(stats):
              "and buffer targets are refreshed to the current Q (t_RV = Q(X_RV)).",
              "- Not given by the dissertation, chosen here: 50 episodes of 50 steps (2500 samples), start state "
              "uniform at every episode, ε-greedy 1 → 0.01 decayed once per episode (as fig-3.3), RBF γ_k = 1 on "
-             "(s, a) normalised to [0, 1]² (pilot in conf/arm/fig_3_2/l0.yaml), the OnlineRVM's own β "
-             "estimation (fit_beta = true).",
+             "(s, a) standardised by the bounds (sbrl.kernels; pilot in conf/arm/fig_3_2/l0.yaml).",
+             "- β re-estimated at every update from the stored samples only (RVs and buffer; `fa.beta_memory=0`, "
+             "the orvm_rl default of every chapter-3 RL figure, chosen on the chain: fig-3.3 notes). With β pooled "
+             "over every forgotten residual instead (`fa.beta_memory=null`, the regression default) this figure's "
+             "earlier paper-scale run (commit 7b862cf) had l = 4 optimal in 10/10 runs and l = 0 in 4/10: the "
+             "stored-only estimate rests on the l + #RV stored samples, few with a small buffer, and is noisier.",
              "- Greedy policy: argmax_a Q(s, a) evaluated exactly from both states every episode.",
              "- The dissertation's optimal policy is a = 1 − s: switch out of state 0, stay in state 1.",
              "- The dissertation sees convergence from l = 4 on; the table above shows where ours starts."]

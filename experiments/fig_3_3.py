@@ -18,6 +18,7 @@ window.
 
 from __future__ import annotations
 
+import numpy as np
 
 from experiments._online import late_stats, late_window, logged_constant, plot_mean_std, run_online_job, tidy_data
 
@@ -53,6 +54,9 @@ def arm_stats(history, arms):
         g_steps, g_values = greedy[arm]
         late = g_steps > steps[-1] - w
         s["greedy"] = late_stats(g_values[:, late] / optimal, int(late.sum())) if late.any() else None
+        # share of the late greedy evaluations (all runs) that are almost optimal: a size that
+        # fails with a high share oscillates around the optimum, with a low share it is stuck
+        s["share_almost"] = float(np.mean(g_values[:, late] / optimal >= ALMOST)) if late.any() else None
         s["converged"] = bool(s["greedy"] is not None and s["greedy"]["mean"] >= ALMOST)
         s["late_rv"] = float(n_rv[arm][1][:, -w:].mean())
         stats[arm] = s
@@ -97,6 +101,10 @@ def report(runs):
     return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats))
 
 
+def _pct(x):
+    return "–" if x is None else f"{x:.0%}"
+
+
 def _fmt(arm, s):
     g = s["greedy"]
     greedy = f"greedy {g['mean']:.2f} (worst run {g['min_run']:.2f})" if g else "no greedy evaluation"
@@ -115,7 +123,9 @@ def _claims(stats):
         ok = all(stats[a]["converged"] for a in small)
         note = rule
         if not ok:
-            note += "; fails for " + ", ".join(f"{size_of(a)} states" for a in small if not stats[a]["converged"])
+            note += "; fails for " + ", ".join(
+                f"{size_of(a)} states ({_pct(stats[a]['share_almost'])} of its late greedy evaluations almost optimal)"
+                for a in small if not stats[a]["converged"])
             if any(stats[a]["late_rv"] < 5 for a in small if not stats[a]["converged"]):
                 note += " (late mean #RV " + ", ".join(f"{stats[a]['late_rv']:.1f}" for a in small) + \
                         ": the online RVM loses its RVs; see the notes)"
@@ -136,15 +146,20 @@ def _claims(stats):
 
 def _notes(stats):
     rows = ["## Per size (last-window statistics, relative to the optimum)", "",
-            "| states | optimum (reward/step) | greedy (mean, worst run) | online (mean ± within-run std) | #RV |",
-            "|---|---|---|---|---|"]
+            "| states | optimum (reward/step) | greedy (mean, worst run) | late greedy evaluations almost optimal "
+            "| online (mean ± within-run std) | #RV |",
+            "|---|---|---|---|---|---|"]
     for arm in sorted(stats, key=size_of):
         s = stats[arm]
         g = s["greedy"]
         rows.append(f"| {size_of(arm)} | {s['optimal']:.3f} | "
                     + (f"{g['mean']:.3f}, {g['min_run']:.3f}" if g else "–")
+                    + f" | {_pct(s['share_almost'])}"
                     + f" | {s['online']['mean']:.3f} ± {s['online']['within']:.3f} | {s['late_rv']:.1f} |")
-    rows += ["", "## Protocol and choices", "",
+    rows += ["", f"A greedy evaluation is almost optimal at >= {ALMOST:.0%} of the optimum; the share is over the "
+             "late evaluations of all runs. A size that fails with a high share oscillates around the optimal policy; "
+             "with a low share it is stuck away from it.",
+             "", "## Protocol and choices", "",
              "- Sizes: the env has 2b + 1 states, so 10, 20, 40, 100 are run as 11, 21, 41, 101 (b = 5, 10, 20, 50). "
              "For b < 10 only s = 0 is rewarded.",
              "- Absorbing ends (the dissertation's equation, the env default): the optimum from a uniform start "
