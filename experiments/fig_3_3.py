@@ -71,6 +71,8 @@ def report(runs):
     history = runs.metric_history(["reward", "greedy_reward", "n_rv", "optimal_reward"])
     arms = sorted((a for a in runs.arms if a in ARMS), key=size_of)
     stats, online, greedy = arm_stats(history, arms)
+    for arm in arms:
+        stats[arm]["k_neighbour"] = neighbour_kernel(runs.of_arm(arm))
     n_rv = curves_by_arm(history[history.step > 0], "n_rv")
 
     fig, axes = plt.subplots(1, 3, figsize=(17, 4.8), gridspec_kw={"width_ratios": [2, 1.3, 1.2]})
@@ -99,6 +101,18 @@ def report(runs):
     ax.legend(fontsize=8)
     fig.tight_layout()
     return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats))
+
+
+def neighbour_kernel(frame):
+    """k between neighbouring states, same action, of the run's RBF on standardised inputs:
+    exp(−γ_k (√12 / (n − 1))²), the state index spanning n − 1 (sbrl.kernels). None if the
+    runs did not log γ_k and n."""
+    try:
+        gamma = float(frame["params.fa.gamma"].iloc[0])
+        n = int(float(frame["params.env.kwargs.n_states"].iloc[0]))
+    except (KeyError, IndexError, TypeError, ValueError):
+        return None
+    return float(np.exp(-gamma * 12.0 / (n - 1) ** 2))
 
 
 def _pct(x):
@@ -147,18 +161,22 @@ def _claims(stats):
 def _notes(stats):
     rows = ["## Per size (last-window statistics, relative to the optimum)", "",
             "| states | optimum (reward/step) | greedy (mean, worst run) | late greedy evaluations almost optimal "
-            "| online (mean ± within-run std) | #RV |",
-            "|---|---|---|---|---|---|"]
+            "| online (mean ± within-run std) | #RV | k(neighbour states) |",
+            "|---|---|---|---|---|---|---|"]
     for arm in sorted(stats, key=size_of):
         s = stats[arm]
         g = s["greedy"]
         rows.append(f"| {size_of(arm)} | {s['optimal']:.3f} | "
                     + (f"{g['mean']:.3f}, {g['min_run']:.3f}" if g else "–")
                     + f" | {_pct(s['share_almost'])}"
-                    + f" | {s['online']['mean']:.3f} ± {s['online']['within']:.3f} | {s['late_rv']:.1f} |")
+                    + f" | {s['online']['mean']:.3f} ± {s['online']['within']:.3f} | {s['late_rv']:.1f} | "
+                    + ("–" if s.get("k_neighbour") is None else f"{s['k_neighbour']:.3f}") + " |")
     rows += ["", f"A greedy evaluation is almost optimal at >= {ALMOST:.0%} of the optimum; the share is over the "
              "late evaluations of all runs. A size that fails with a high share oscillates around the optimal policy; "
              "with a low share it is stuck away from it.",
+             "", "One γ_k on inputs standardised by the chain's bounds is one width relative to the chain: in states "
+             "it is narrow on the short chains (near tabular at 11 states, k(neighbour states) in the table) and "
+             "broad on the long ones, while the RVs kept stay between about 5 and 20.",
              "", "## Protocol and choices", "",
              "- Sizes: the env has 2b + 1 states, so 10, 20, 40, 100 are run as 11, 21, 41, 101 (b = 5, 10, 20, 50). "
              "For b < 10 only s = 0 is rewarded.",
