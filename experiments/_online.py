@@ -263,6 +263,71 @@ def logged_constant(history, key: str) -> Optional[float]:
     return None if rows.empty else float(rows["value"].mean())
 
 
+def final_q_range(runs, key: str) -> Dict[str, Dict[str, float]]:
+    """Per arm, how far the final Q (array ``key`` of each run's ``final.npz``: ``q`` on every
+    chain state, ``q_starts`` at the marble's start states) leaves the range any policy's
+    values can take, [0, 1/(1 − discount)] for rewards in [0, 1] (the chain's, the
+    marble's): ``max_abs`` the median over runs of max |Q|, ``outside`` the share of runs
+    with a Q more than 1% of the bound outside it, ``bound``, and ``rv`` the
+    :func:`final_rv_geometry` of the arm. A TD fit that diverged
+    shows here long before its greedy policy says why it fails."""
+    out: Dict[str, Dict[str, float]] = {}
+    for arm in runs.arms:
+        frame = runs.of_arm(arm)
+        discount = float(frame["params.agent.discount"].iloc[0])
+        bound = 1.0 / (1.0 - discount)
+        lo, hi = [], []
+        for run_id in frame["run_id"]:
+            q = np.asarray(runs.npz(run_id, "final")[key], dtype=float)
+            lo.append(q.min())
+            hi.append(q.max())
+        lo, hi = np.array(lo), np.array(hi)
+        outside = (lo < -0.01 * bound) | (hi > 1.01 * bound)
+        out[arm] = {"bound": bound, "max_abs": float(np.median(np.maximum(np.abs(lo), np.abs(hi)))),
+                    "outside": float(outside.mean()), "runs": int(len(lo)), "rv": final_rv_geometry(runs, arm)}
+    return out
+
+
+def final_rv_geometry(runs, arm: str) -> Optional[Dict[str, float]]:
+    """For an online-RVM arm, the final model's (``model.npz``) largest kernel value between two
+    RVs of one output and largest |weight|, each the median over runs (of the max over
+    outputs); None for other FAs (GPTD). Nearly collinear RVs (k → 1) carrying huge weights
+    are how a diverged fit looks from inside."""
+    from sbrl import tracking
+
+    k_max, w_max = [], []
+    for run_id in runs.of_arm(arm)["run_id"]:
+        model = tracking.download_model(run_id, "model")
+        outputs = getattr(model, "estimators_", [model])
+        if not all(hasattr(est, "stored_X_") for est in outputs):
+            return None
+        k_run, w_run = 0.0, 0.0
+        for est in outputs:
+            if not hasattr(est, "coef_") or len(est.coef_) == 0:
+                continue
+            w_run = max(w_run, float(np.abs(est.coef_).max()))
+            if len(est.coef_) > 1:
+                K = est.kernel_(est.relevance_vectors_, est.relevance_vectors_)
+                np.fill_diagonal(K, 0.0)
+                k_run = max(k_run, float(K.max()))
+        k_max.append(k_run)
+        w_max.append(w_run)
+    return {"k_rv": float(np.median(k_max)), "w_max": float(np.median(w_max))} if k_max else None
+
+
+def q_range_rows(qr: Dict[str, Dict[str, float]], label) -> list:
+    """Markdown table rows of :func:`final_q_range` and, where present (key ``rv``), of
+    :func:`final_rv_geometry` (``label(arm)`` names an arm)."""
+    rows = ["| arm | feasible range | median over runs of max abs(final Q) | runs with Q outside it "
+            "| max k(RV, RV) of an output | max abs(weight) |", "|---|---|---|---|---|---|"]
+    for arm, r in qr.items():
+        g = r.get("rv")
+        rows.append(f"| {label(arm)} | [0, {r['bound']:.0f}] | {r['max_abs']:.3g} | "
+                    f"{r['outside']:.0%} of {r['runs']} | "
+                    + (f"{g['k_rv']:.3f} | {g['w_max']:.3g} |" if g else "– | – |"))
+    return rows
+
+
 def plot_mean_std(ax, steps, values, label: str, color=None) -> None:
     """Mean over runs with a ±1 std band (the dissertation's Fig. 3.4 shades the variance)."""
     values = np.asarray(values, dtype=float)

@@ -14,28 +14,46 @@ greedy policy's reward per step, averaged over the greedy evaluations of the las
 episodes and over the runs, is at least 90% of the optimum. Oscillation is measured as the
 within-run std of the learning episodes' reward (relative to the optimum) over the same
 window.
+
+Kernel width. The dissertation gives none for the chain. The claim arms use one γ_k = 30 on
+inputs standardised by the chain's bounds (the project's "normalized input" convention), so
+the kernel is a fixed fraction of the chain: near tabular on 11 states, broad on 101. The
+``*_states`` arms fix the width in states instead (neighbouring states k = 0.41 at every
+size). They are not claim arms; the report shows both, because the verdicts depend on it.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from experiments._online import late_stats, late_window, logged_constant, plot_mean_std, run_online_job, tidy_data
+from experiments._online import (
+    final_q_range,
+    late_stats,
+    late_window,
+    logged_constant,
+    plot_mean_std,
+    q_range_rows,
+    run_online_job,
+    tidy_data,
+)
 
 CLAIMS = ("C-3.3-small-learn", "C-3.3-large-oscillates")
-ARMS = ("n11", "n21", "n41", "n101")
-PAPER_SIZE = {"n11": 10, "n21": 20, "n41": 40, "n101": 100}
+ARMS = ("n11", "n21", "n41", "n101")  # the claim arms: γ_k = 30 relative to the chain
+# the same sizes with the kernel width fixed in states (n21 is both: γ_k = 30 there)
+STATES_ARMS = ("n11_states", "n21", "n41_states", "n101_states")
+PAPER_SIZE = {11: 10, 21: 20, 41: 40, 101: 100}
+COLOR = {11: "C0", 21: "C1", 41: "C2", 101: "C3"}
 ALMOST = 0.9  # "almost optimal": at least 90% of the optimal mean reward per step
 
 run = run_online_job
 
 
 def size_of(arm: str) -> int:
-    return int(arm[1:])
+    return int(arm[1:].split("_")[0])
 
 
 def _label(arm: str) -> str:
-    return f"{size_of(arm)} states (paper: {PAPER_SIZE.get(arm, '?')})"
+    return f"{size_of(arm)} states (paper: {PAPER_SIZE.get(size_of(arm), '?')})"
 
 
 def arm_stats(history, arms):
@@ -69,33 +87,40 @@ def report(runs):
     from sbrl.report import Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["reward", "greedy_reward", "n_rv", "optimal_reward"])
-    arms = sorted((a for a in runs.arms if a in ARMS), key=size_of)
+    arms = sorted((a for a in runs.arms if a in ARMS + STATES_ARMS), key=lambda a: (size_of(a), a))
     stats, online, greedy = arm_stats(history, arms)
+    q_range = final_q_range(runs, "q")
     for arm in arms:
         stats[arm]["k_neighbour"] = neighbour_kernel(runs.of_arm(arm))
+        stats[arm]["q_range"] = q_range.get(arm)
     n_rv = curves_by_arm(history[history.step > 0], "n_rv")
 
-    fig, axes = plt.subplots(1, 3, figsize=(17, 4.8), gridspec_kw={"width_ratios": [2, 1.3, 1.2]})
+    claim_arms = [a for a in arms if a in ARMS]
+    states_arms = [a for a in arms if a in STATES_ARMS]
+    fig, axes = plt.subplots(1, 4, figsize=(22, 4.8), gridspec_kw={"width_ratios": [2, 1.3, 1.2, 1.3]})
     ax = axes[0]
-    for arm in arms:
+    for arm in claim_arms:
         steps, values = online[arm]
-        plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm))
+        plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm), color=COLOR.get(size_of(arm)))
     ax.axhline(1.0, color="k", linestyle=":", linewidth=0.8)
     ax.set_xlabel("episode")
     ax.set_ylabel("reward per step / optimum (learning episode)")
     ax.set_title(f"fig-3.3: boRVM-RL (l = 10), chains ({runs.profile}, {len(runs)} runs; 95% band)")
     ax.legend(fontsize=8)
-    ax = axes[1]
-    for arm in arms:
-        steps, values = greedy[arm]
-        plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm))
-    ax.axhline(ALMOST, color="k", linestyle=":", linewidth=0.8, label=f"{ALMOST:.0%} of optimum")
-    ax.set_xlabel("episode")
-    ax.set_ylabel("greedy policy: reward per step / optimum")
-    ax.legend(fontsize=8)
+    for ax, group, title in ((axes[1], claim_arms, "γ_k = 30 on the standardised chain (claims)"),
+                             (axes[3], states_arms, "width fixed in states: k(neighbours) = 0.41")):
+        for arm in group:
+            steps, values = greedy[arm]
+            plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm), color=COLOR.get(size_of(arm)))
+        ax.axhline(ALMOST, color="k", linestyle=":", linewidth=0.8, label=f"{ALMOST:.0%} of optimum")
+        ax.set_xlabel("episode")
+        ax.set_ylabel("greedy policy: reward per step / optimum")
+        ax.set_title(title, fontsize=9)
+        ax.set_ylim(-0.05, 1.1)
+        ax.legend(fontsize=8)
     ax = axes[2]
-    for arm in arms:
-        plot_mean_std(ax, *n_rv[arm], label=_label(arm))
+    for arm in claim_arms:
+        plot_mean_std(ax, *n_rv[arm], label=_label(arm), color=COLOR.get(size_of(arm)))
     ax.set_xlabel("episode")
     ax.set_ylabel("number of RVs (mean ± std)")
     ax.legend(fontsize=8)
@@ -143,6 +168,12 @@ def _claims(stats):
             if any(stats[a]["late_rv"] < 5 for a in small if not stats[a]["converged"]):
                 note += " (late mean #RV " + ", ".join(f"{stats[a]['late_rv']:.1f}" for a in small) + \
                         ": the online RVM loses its RVs; see the notes)"
+        alt = [a for a in ("n11_states", "n41_states") if a in stats and stats[a]["greedy"]]
+        if alt:
+            alt_ok = all(stats[a]["converged"] for a in alt + (["n21"] if "n21" in stats else []))
+            note += "; with the kernel width fixed in states instead: " + ", ".join(
+                f"{a} greedy {stats[a]['greedy']['mean']:.2f}" for a in alt) + \
+                f" (the claim {'holds' if alt_ok else 'fails'} under that convention)"
         claims.append(Claim("C-3.3-small-learn", "sizes <= 40 converge to an almost optimal policy",
                             "; ".join(_fmt(a, stats[a]) for a in small), ok, note=note))
     else:
@@ -150,8 +181,21 @@ def _claims(stats):
                             "needs the n11, n21 or n41 arms", None))
     if "n101" in stats:
         s = stats["n101"]
+        note = rule
+        qr = s.get("q_range")
+        if qr and qr["outside"] > 0.5:
+            note += (f"; it does not converge because the TD fit diverges: in {qr['outside']:.0%} of the runs the final Q "
+                     f"leaves the feasible [0, {qr['bound']:.0f}] (median max abs(Q) {qr['max_abs']:.3g}), not an "
+                     "oscillation around a good policy (notes)")
+        alt = stats.get("n101_states")
+        if alt and alt["greedy"]:
+            outcome = ("converges (the claim fails under that convention)" if alt["converged"]
+                       else "does not converge (the claim holds under that convention)")
+            note += (f"; with the kernel width fixed in states instead (arm n101_states, k(neighbours) "
+                     f"{alt['k_neighbour']:.2f}) the 101-state chain reaches greedy {alt['greedy']['mean']:.2f} and "
+                     + outcome)
         claims.append(Claim("C-3.3-large-oscillates", "size 100 does not converge (oscillates) within 500 episodes",
-                            _fmt("n101", s), not s["converged"], note=rule))
+                            _fmt("n101", s), not s["converged"], note=note))
     else:
         claims.append(Claim("C-3.3-large-oscillates", "size 100 does not converge within 500 episodes",
                             "needs the n101 arm", None))
@@ -159,24 +203,37 @@ def _claims(stats):
 
 
 def _notes(stats):
-    rows = ["## Per size (last-window statistics, relative to the optimum)", "",
-            "| states | optimum (reward/step) | greedy (mean, worst run) | late greedy evaluations almost optimal "
-            "| online (mean ± within-run std) | #RV | k(neighbour states) |",
-            "|---|---|---|---|---|---|---|"]
-    for arm in sorted(stats, key=size_of):
+    rows = ["## Per arm (last-window statistics, relative to the optimum)", "",
+            "The claim arms n11–n101 use γ_k = 30 on inputs standardised by the chain's bounds; the *_states arms "
+            "fix the width in states instead (n21 is both).", "",
+            "| arm | states | k(neighbour states) | optimum (reward/step) | greedy (mean, worst run) "
+            "| late greedy evaluations almost optimal | online (mean ± within-run std) | #RV |",
+            "|---|---|---|---|---|---|---|---|"]
+    for arm in sorted(stats, key=lambda a: (a not in ARMS, size_of(a))):
         s = stats[arm]
         g = s["greedy"]
-        rows.append(f"| {size_of(arm)} | {s['optimal']:.3f} | "
+        rows.append(f"| {arm} | {size_of(arm)} | "
+                    + ("–" if s.get("k_neighbour") is None else f"{s['k_neighbour']:.3f}")
+                    + f" | {s['optimal']:.3f} | "
                     + (f"{g['mean']:.3f}, {g['min_run']:.3f}" if g else "–")
                     + f" | {_pct(s['share_almost'])}"
-                    + f" | {s['online']['mean']:.3f} ± {s['online']['within']:.3f} | {s['late_rv']:.1f} | "
-                    + ("–" if s.get("k_neighbour") is None else f"{s['k_neighbour']:.3f}") + " |")
+                    + f" | {s['online']['mean']:.3f} ± {s['online']['within']:.3f} | {s['late_rv']:.1f} |")
     rows += ["", f"A greedy evaluation is almost optimal at >= {ALMOST:.0%} of the optimum; the share is over the "
              "late evaluations of all runs. A size that fails with a high share oscillates around the optimal policy; "
              "with a low share it is stuck away from it.",
              "", "One γ_k on inputs standardised by the chain's bounds is one width relative to the chain: in states "
              "it is narrow on the short chains (near tabular at 11 states, k(neighbour states) in the table) and "
-             "broad on the long ones, while the RVs kept stay between about 5 and 20.",
+             "broad on the long ones, while the RVs kept stay between about 5 and 20. The dissertation gives no "
+             "width; the claim arms were configured before the *_states arms were run, and the claims are judged on "
+             "them. Compare the two conventions in the table: which one the dissertation used decides the verdicts.",
+             "", "## Final Q against the feasible range", "",
+             *q_range_rows({a: stats[a]["q_range"] for a in sorted(stats, key=lambda a: (a not in ARMS, size_of(a)))
+                            if stats[a].get("q_range")}, str),
+             "", "Rewards are 0 or 1, so every policy's Q lies in [0, 1/(1 − γ)]. A final Q far outside it is a "
+             "diverged TD fit: the kernel of a long chain is broad in states (k(neighbour states) above), "
+             "s and s' have nearly the same features, and fitting y = r + γ Q(s', a') at s exactly (β from the "
+             "stored samples, whose refreshed targets the model already fits) takes large weights on nearly "
+             "collinear RVs (the last two columns: max kernel value between two RVs of the final model, max weight).",
              "", "## Protocol and choices", "",
              "- Sizes: the env has 2b + 1 states, so 10, 20, 40, 100 are run as 11, 21, 41, 101 (b = 5, 10, 20, 50). "
              "For b < 10 only s = 0 is rewarded.",
@@ -185,7 +242,7 @@ def _notes(stats):
              "- Each episode starts from a uniform random state (the env's start distribution); ε decays "
              "per episode from 1 to 0.01 over the 500 episodes.",
              "- boRVM l = 10, RBF γ_k = 30 on (state index, action) standardised by the chain's bounds "
-             "(sbrl.kernels; pilot in conf/arm/fig_3_3/n21.yaml).",
+             "(sbrl.kernels; pilots in conf/experiment/fig_3_3.yaml).",
              "- β from the stored samples only (RVs and buffer; `fa.beta_memory=0`, the orvm_rl default): eq. 2.14 "
              "on the oRVM's Φ. See below for why not the pooled estimate the OnlineRVM uses for regression.",
              "- Greedy evaluation: exact (transition table), from every state, every 10 episodes.",

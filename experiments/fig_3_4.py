@@ -17,7 +17,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from experiments._online import late_stats, late_window, logged_constant, plot_mean_std, run_online_job, tidy_data
+from experiments._online import (
+    final_q_range,
+    late_stats,
+    late_window,
+    logged_constant,
+    plot_mean_std,
+    q_range_rows,
+    run_online_job,
+    tidy_data,
+)
 
 CLAIMS = ("C-3.4-morvm-learns", "C-3.4-sparse", "C-3.4-gptd-fails")
 ARMS = ("morvm_egreedy", "morvm_softmax", "gptd")
@@ -104,6 +113,9 @@ def report(runs):
     ax.legend(fontsize=7)
     fig.suptitle(f"fig-3.4: marble ({runs.profile}, {len(runs)} runs)")
     fig.tight_layout()
+    q_range = final_q_range(runs, "q_starts")
+    for arm in stats:
+        stats[arm]["q_range"] = q_range.get(arm)
     return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats))
 
 
@@ -124,7 +136,14 @@ def _claims(stats):
         note = (f"good = greedy reward per step, mean over runs and the evaluations of episodes {by - w + 1}-{by}, "
                 f">= {GOOD:.0%} of the best switching-line controller's ({stats[morvm[0]]['reference']:.3f} per step)")
         if not ok:
-            note += "; fails: see the per-arm table and the pilots in the notes"
+            diverged = [a for a in morvm if stats[a].get("q_range") and stats[a]["q_range"]["outside"] > 0.5]
+            if diverged:
+                note += "; fails: the TD fit diverges (" + "; ".join(
+                    f"{LABELS[a]}: final Q outside the feasible [0, {stats[a]['q_range']['bound']:.0f}] in "
+                    f"{stats[a]['q_range']['outside']:.0%} of runs, median max abs(Q) {stats[a]['q_range']['max_abs']:.3g}"
+                    for a in diverged) + "; notes)"
+            else:
+                note += "; fails: see the per-arm table and the pilots in the notes"
         claims.append(Claim("C-3.4-morvm-learns", "moRVM-RL reaches a good policy within 200 episodes (both selections)",
                             measured, ok, note=note))
         in_range = all(PAPER_RVS[a][1] <= stats[a]["bases_mean"] <= PAPER_RVS[a][2] for a in morvm)
@@ -164,6 +183,15 @@ def _notes(stats):
                     f"{s['online_late']['mean']:.0%} ± {s['online_late']['within']:.0%} | "
                     f"{s['bases_mean']:.1f} ({s['bases_min']:.0f}–{s['bases_max']:.0f}) | {s['bases_final']:.1f} |")
     rows += ["", "Percentages are relative to the reference controller's reward per step.", "",
+             "## Final Q at the start states against the feasible range", "",
+             *q_range_rows({a: stats[a]["q_range"] for a in ARMS if a in stats and stats[a].get("q_range")},
+                           lambda a: LABELS[a]),
+             "", "Rewards are 0 or 1, so every policy's Q lies in [0, 1/(1 − γ)]. A final Q far outside it is a "
+             "diverged TD fit. With Δt = 0.1, s' is a small step from s; under the broad kernel their features are "
+             "nearly equal, and fitting y = r + γ Q(s', a') at s exactly (β from the stored samples, whose "
+             "refreshed targets the model already fits) takes large weights on nearly collinear RVs "
+             "(the last two columns), which grow without bound as the targets feed back. GPTD, with its fixed noise σ0, stays in range.",
+             "",
              "## Protocol and choices", "",
              "- Absorbing walls (the dissertation's equations, the env default): a marble that reaches x = ±5 "
              "stays there with v = 0 and earns 0 for the rest of the episode.",
@@ -182,7 +210,10 @@ def _notes(stats):
              "- With β pooled over every forgotten residual (`fa.beta_memory=null`) the ε-greedy outputs lose all their "
              "RVs (seed 0, 200 episodes); an earlier 40-episode pilot with it found no width (γ_k = 1, 3, 10, 30) that "
              "kept its RVs. Without the RV-target refresh or with a fixed β = 100 the outputs kept 60–230 RVs but did "
-             "not learn in 40 episodes.",
+             "not learn in 40 episodes; with the fixed β = 100 the stored targets reached 1e20 within three episodes.",
+             "- Narrower kernels (γ_k = 3, 10; seeds 0, 1, 250 episodes) and refreshing only the RVs' targets (Algorithm "
+             "1's literal t_RV, buffer targets kept; seeds 0, 1, both selections) did not learn either: the greedy reward "
+             "passed 0.8 only in single evaluations (at most 0.88) and was mostly below 0.3.",
              "- Online GPTD learns at every width tried (γ_k = 1, 3, 10: greedy 95–98% of the reference after 40 "
              "episodes) with 54, 105 and 224 bases."]
     return "\n".join(rows)

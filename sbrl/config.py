@@ -330,7 +330,7 @@ class OnlineRVMRLConf(OnlineRVMConf):
     ``beta_memory`` is 0 here: β is estimated from the stored samples only (eq. 2.14 on the
     oRVM's Φ of RVs and buffer), not from the residuals of forgotten samples, which under
     Algorithm 1's refreshed TD targets are stale and make β collapse (OnlineRVM docstring;
-    pilots in conf/arm/fig_3_3/n21.yaml)."""
+    pilots in conf/experiment/fig_3_3.yaml)."""
 
     beta_init: Optional[float] = None
     fit_beta: bool = True

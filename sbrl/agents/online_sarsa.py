@@ -20,7 +20,10 @@ Algorithm 1, for every observed sample (s_t, a_t, r_t, s_{t+1}):
    a terminal s_{t+1} has value 0 (``y = r_t``);
 3. refresh the stored targets of the RVs (and buffer candidates) with the current
    estimates, ``t_RV = Q(X_RV)`` — the old TD targets go stale as Q improves ("updating RV
-   targets is critical for the learning performance");
+   targets is critical for the learning performance"). Algorithm 1 names the RV targets;
+   the buffer candidates' are refreshed too, since they go stale the same way and any of
+   them may become an RV. Refreshing the RV targets alone gave the same picture in pilots
+   (21- and 41-state chains optimal at the end, the marble diverging; fig-3.4 notes);
 4. train the online RVM with the new sample (x_t, y): its incremental step, the fast
    marginal-likelihood updates, its decremental step (section 3.1).
 

@@ -51,7 +51,7 @@ recursive least squares, so β estimates the noise of about the last m samples. 
 the stored samples only, the literal reading of eq. 2.14 on oRVM's Φ. Online RVM-RL uses
 m = 0 (:class:`sbrl.config.OnlineRVMRLConf`): with refreshed targets every stored target
 but the new one is the model's own prediction, so β follows the current TD errors; in the
-chain pilots (conf/arm/fig_3_3/) memories of 10, 100 and 1000 samples still lost the RVs,
+chain pilots (the fig-3.3 report notes) memories of 10, 100 and 1000 samples still lost the RVs,
 m = 0 did not. On fixed regression targets (the sinc above) m = 0 is the poor choice.
 """
 

@@ -1,0 +1,15 @@
+# @package _global_
+# A chain of 11 states (the dissertation's size 10), boRVM-RL, l = 10, with the kernel
+# width fixed in states instead of relative to the chain: gamma_k = 30 ((n - 1) / 20)^2 =
+# 7.5 gives neighbouring states k = 0.407, as gamma_k = 30 on the 21-state chain. Not a
+# claim arm: the report shows it beside n11, since the dissertation gives no width and the
+# two conventions disagree (pilots, seed 0, 500 episodes: 11 and 41 states optimal, 101
+# states 93% of the optimum at the end).
+defaults:
+  - override /fa: orvm_rl
+arm: n11_states
+env:
+  kwargs: {n_states: 11}
+fa:
+  gamma: 7.5
+  buffer_size: 10
