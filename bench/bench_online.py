@@ -3,12 +3,12 @@
 Streams N samples (default 10,000) one ``partial_fit`` at a time into an oRVM (l = 0) and a
 boRVM (l = 10), as online RVM-RL does (with the RV-target refresh of Algorithm 1), and
 prints the mean time per update over windows of samples next to the number of stored
-samples (RVs + buffer); the boRVM also with β from the stored samples only
-(``beta_memory=0``, chapter 3's RL setting). The update cost should follow the stored count, not the number of
+samples (RVs + buffer). Then the same for boRVM-RL itself: fig-3.3's agent (Algorithm 1,
+β from the stored samples) on the 21-state chain, timed per block of episodes. The update cost should follow the stored count, not the number of
 samples seen. The stream is a noisy smooth function of a 2-D input in random order, like the
 state-action inputs of an RL agent.
 
-    python bench/bench_online.py [--samples 10000] [--window 1000] [--profile]
+    python bench/bench_online.py [--samples 10000] [--window 1000] [--episodes 40] [--profile]
 
 ``--profile`` prints the cProfile top functions of the boRVM stream (where the time goes).
 Speed is measured here, never asserted in tests.
@@ -34,8 +34,8 @@ def stream(n: int, seed: int = 0):
     return X, y
 
 
-def run(buffer_size: int, X, y, window: int, refresh: bool = True, beta_memory=None):
-    fa = OnlineRVM(buffer_size=buffer_size, gamma=10.0, bounds=[[0, 0], [1, 1]], beta_memory=beta_memory)
+def run(buffer_size: int, X, y, window: int, refresh: bool = True):
+    fa = OnlineRVM(buffer_size=buffer_size, gamma=10.0, bounds=[[0, 0], [1, 1]])
     rows = []
     t_window, n_stored = 0.0, []
     for i in range(len(X)):
@@ -50,17 +50,35 @@ def run(buffer_size: int, X, y, window: int, refresh: bool = True, beta_memory=N
     return rows
 
 
+def run_agent(n_episodes: int, block: int = 5):
+    """fig-3.3's boRVM-RL agent on 21 states: (samples seen, ms per update, mean stored, RVs)
+    per block of episodes (ε decays over the 500 episodes of the paper run)."""
+    from experiments._online import build_agent
+    from sbrl.app import compose_job
+
+    agent = build_agent(compose_job(["experiment=fig_3_3", "arm=fig_3_3/n21"]))
+    rows = []
+    t0, s0, stored = agent.time_fit, agent.samples, []
+    for e in range(1, n_episodes + 1):
+        agent.run_episode(500)
+        stored.append(len(agent.model.stored_t_))
+        if e % block == 0:
+            rows.append((agent.samples, 1e3 * (agent.time_fit - t0) / (agent.samples - s0), int(np.mean(stored)),
+                         len(agent.model.relevance_vectors_)))
+            t0, s0, stored = agent.time_fit, agent.samples, []
+    return rows
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--samples", type=int, default=10_000)
     p.add_argument("--window", type=int, default=1000)
+    p.add_argument("--episodes", type=int, default=40)
     p.add_argument("--profile", action="store_true")
     args = p.parse_args()
     X, y = stream(args.samples)
-    variants = (("oRVM (l = 0)", 0, None), ("boRVM (l = 10)", 10, None),
-                ("boRVM (l = 10), β from the stored samples (beta_memory = 0, as online RVM-RL)", 10, 0))
-    for name, l, memory in variants:
-        rows = run(l, X, y, args.window, beta_memory=memory)
+    for name, l in (("oRVM (l = 0)", 0), ("boRVM (l = 10)", 10)):
+        rows = run(l, X, y, args.window)
         print(f"\n{name}: {args.samples} samples, partial_fit(refresh_targets=True) one at a time")
         print(f"{'samples seen':>12} {'ms/update':>10} {'stored (RV+buffer)':>19} {'RVs':>5} {'iter':>5}")
         for seen, ms, stored, n_rv, n_iter in rows:
@@ -71,6 +89,12 @@ def main() -> None:
               f"and stored samples {first[2]} -> {last[2]}: the cost follows the stored count, "
               f"not the samples seen" if ratio < 0.5 * last[0] / first[0] else
               f"  cost ratio last/first window: {ratio:.2f} (samples seen grew {last[0] / first[0]:.0f}x)")
+    rows = run_agent(args.episodes)
+    print(f"\nboRVM-RL (fig-3.3's n21 arm, paper config): {args.episodes} episodes of 500 steps, "
+          "one partial_fit per step")
+    print(f"{'samples seen':>12} {'ms/update':>10} {'stored (RV+buffer)':>19} {'RVs':>5}")
+    for seen, ms, stored, n_rv in rows:
+        print(f"{seen:>12} {ms:>10.3f} {stored:>19} {n_rv:>5}")
     if args.profile:
         n = min(args.samples, 2000)
         prof = cProfile.Profile()
