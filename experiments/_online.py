@@ -269,8 +269,8 @@ def final_q_range(runs, key: str) -> Dict[str, Dict[str, float]]:
     values can take, [0, 1/(1 − discount)] for rewards in [0, 1] (the chain's, the
     marble's): ``max_abs`` the median over runs of max |Q|, ``outside`` the share of runs
     with a Q more than 1% of the bound outside it, ``bound``, and ``rv`` the
-    :func:`final_rv_geometry` of the arm. A TD fit that diverged
-    shows here long before its greedy policy says why it fails."""
+    :func:`final_rv_geometry` of the arm. A diverged TD fit shows here, where the greedy
+    reward alone cannot say why a run fails."""
     out: Dict[str, Dict[str, float]] = {}
     for arm in runs.arms:
         frame = runs.of_arm(arm)

@@ -52,7 +52,8 @@ def _non_negative(obj: Any, *names: str) -> None:
 
 def _beta_memory(obj: Any) -> None:
     m = obj.beta_memory
-    _require(m is None or m == 0 or m >= 1, "beta_memory", f"must be null, 0 or >= 1 (got {m})")
+    ok = m is None or m == 0 or 1 <= m < float("inf")
+    _require(ok, "beta_memory", f"must be null, 0 or a finite number >= 1 (got {m})")
 
 
 def _check_bounds(bounds: Any, key: str = "bounds") -> None:
@@ -330,7 +331,8 @@ class OnlineRVMRLConf(OnlineRVMConf):
     ``beta_memory`` is 0 here: β is estimated from the stored samples only (eq. 2.14 on the
     oRVM's Φ of RVs and buffer), not from the residuals of forgotten samples, which under
     Algorithm 1's refreshed TD targets are stale and make β collapse (OnlineRVM docstring;
-    pilots in conf/experiment/fig_3_3.yaml)."""
+    pilots in conf/experiment/fig_3_3.yaml). The price: with a kernel broad against one step
+    of the agent, the near-exact fits diverge (the fig-3.3 and fig-3.4 reports)."""
 
     beta_init: Optional[float] = None
     fit_beta: bool = True
