@@ -12,7 +12,8 @@ keeps only the samples that matter: the relevance vectors and, for boRVM, a buff
 3. **Decremental step** — a basis whose α went to ∞ (q² ≤ s) is no longer an RV. Stored
    samples that are not RVs (including a just-deleted RV, which may "return to the buffer")
    are kept as buffer candidates while there is room (l); when the buffer is over-full, the
-   candidate closest to the RVs, arg max_j max_r k(x_j, x_r), is dropped, repeatedly. The
+   candidate closest to the RVs, arg max_j max_r k(x_j, x_r), is dropped, repeatedly (as the
+   text says; its equation, i_del = arg min_j k(x_j, X_RV), would drop the farthest). The
    dropped samples' rows and columns are removed from the kernel matrix. With l = 0 (oRVM)
    every non-RV is forgotten at once.
 
