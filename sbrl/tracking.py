@@ -29,6 +29,7 @@ import socket
 import subprocess
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, TypeVar
 from urllib.parse import urlparse
@@ -111,17 +112,41 @@ def _transient(err: Exception) -> bool:
 
 
 def with_retry(fn: Callable[..., T], *args: Any, attempts: int = 30, **kwargs: Any) -> T:
-    """Call ``fn``, retrying with back-off while the SQLite store is busy (see ``_transient``)."""
+    """Call ``fn``, retrying with back-off while the SQLite store is busy (see ``_transient``).
+    A job's SIGTERM/SIGINT arriving meanwhile is raised when the call returns
+    (:func:`interrupts_deferred`)."""
     delay = 0.05
-    for attempt in range(attempts):
-        try:
-            return fn(*args, **kwargs)
-        except Exception as err:  # MlflowException wraps sqlalchemy's OperationalError
-            if attempt + 1 == attempts or not _transient(err):
-                raise
-            time.sleep(delay)
-            delay = min(delay * 2, 2.0)
+    with interrupts_deferred():
+        for attempt in range(attempts):
+            try:
+                return fn(*args, **kwargs)
+            except Exception as err:  # MlflowException wraps sqlalchemy's OperationalError
+                if attempt + 1 == attempts or not _transient(err):
+                    raise
+                time.sleep(delay)
+                delay = min(delay * 2, 2.0)
     raise AssertionError("unreachable")
+
+
+#: Nesting depth of :func:`interrupts_deferred` and the signal that arrived inside it.
+_DEFERRED: Dict[str, Any] = {"depth": 0, "pending": None}
+
+
+@contextmanager
+def interrupts_deferred():
+    """Let a store call finish before a job's interrupt is raised. An exception raised by the
+    signal handler in the middle of a SQLite write can leave that connection's transaction
+    open, and the job's own next call (ending its run KILLED) then waits on the lock for
+    ever. Inside this context the handler only records the signal; it is raised here, once
+    the outermost deferred block is done."""
+    _DEFERRED["depth"] += 1
+    try:
+        yield
+    finally:
+        _DEFERRED["depth"] -= 1
+    if _DEFERRED["depth"] == 0 and _DEFERRED["pending"] is not None:
+        signum, _DEFERRED["pending"] = _DEFERRED["pending"], None
+        raise Interrupted(f"signal {signum}")
 
 
 def ensure_experiment(mlflow_client, figure: str, caption: str = "") -> str:
@@ -227,6 +252,9 @@ class Interrupted(KeyboardInterrupt):
 
 
 def _raise_interrupted(signum, frame):  # pragma: no cover - exercised through a subprocess
+    if _DEFERRED["depth"]:
+        _DEFERRED["pending"] = signum  # raised when the store call returns
+        return
     raise Interrupted(f"signal {signum}")
 
 
