@@ -187,6 +187,26 @@ def test_sigkilled_job_is_marked_killed_by_the_next_job(tmp_path, monkeypatch):
     assert statuses == ["FINISHED", "KILLED"]
 
 
+def test_an_interrupt_during_a_store_call_is_raised_when_it_returns():
+    """The job's signal handler only records a signal that arrives inside a store call
+    (nested or not); the outermost call's end raises it, so no write is cut in half."""
+    calls = []
+
+    def store_call():
+        tracking._raise_interrupted(signal.SIGTERM, None)  # as if the signal arrived now
+        calls.append("finished")
+        return "result"
+
+    with pytest.raises(tracking.Interrupted, match=f"signal {int(signal.SIGTERM)}"):
+        with tracking.interrupts_deferred():
+            assert tracking.with_retry(store_call) == "result"  # the nested block does not raise
+            calls.append("after the call")
+    assert calls == ["finished", "after the call"]
+    assert tracking.with_retry(lambda: "quiet") == "quiet"  # nothing left pending
+    with pytest.raises(tracking.Interrupted):
+        tracking._raise_interrupted(signal.SIGINT, None)  # outside a store call: at once
+
+
 def test_failing_job_ends_failed(tracking_store, monkeypatch):
     cfg = app.compose_job(["experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm"])
     module = __import__("experiments.fig_3_1", fromlist=["run"])
