@@ -346,20 +346,10 @@ class OnlineRVMRLConf(OnlineRVMConf):
 
 
 @dataclass
-class MultiOutputRVMRLConf(MultiOutputRVMConf):
+class MultiOutputRVMRLConf(MultiOutputRVMConf, OnlineRVMRLConf):
     """``fa=morvm_rl``: :class:`sbrl.fa.MultiOutputRVM` as moRVM-RL's FA (eq. 3.1), one output
-    per action (``n_outputs`` None: set from the env), with ``beta_init``/``fit_beta``/``beta_memory``
-    (``beta_memory`` 0, as :class:`OnlineRVMRLConf`)."""
-
-    beta_init: Optional[float] = None
-    fit_beta: bool = True
-    beta_memory: Optional[float] = 0
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.beta_init is not None:
-            _positive(self, "beta_init")
-        _beta_memory(self)
+    per action (``n_outputs`` None: set from the env), with the noise-precision fields and
+    checks of :class:`OnlineRVMRLConf` (``beta_memory`` 0)."""
 
 
 @dataclass
