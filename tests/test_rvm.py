@@ -147,6 +147,8 @@ def test_evidence_never_falls_on_near_duplicate_bases(beta):
         if status == 0:
             break
     assert np.diff(exact).min() >= -1e-9 * abs(exact[-1])
+    # past M_cand/16 computed columns the adds read Φᵀφ_i from the Gram matrix: covered above
+    assert st.diagnostics["gram"] and st.diagnostics["columns"] == 16
     m = RVM(gamma=0.1, fit_beta=False, beta_init=beta).fit(X, y)
     assert m.converged_ and np.diff(m.scores_).min() >= -1e-9 * abs(m.scores_[-1])
 

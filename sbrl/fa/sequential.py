@@ -74,7 +74,10 @@ converged (the estimators warn).
 
 **Cost.** Candidates' columns are normalised to unit norm (undone on the results). The
 inner products Φ_candᵀΦ_in are cached as rows of ``BT``: an add computes one new row, a
-vector-matrix product O(N·M_cand); nothing forms Φ_candᵀΦ_cand. A re-estimate changes every
+vector-matrix product O(N·M_cand), until a fit has computed M_cand/16 of them; it then forms
+the Gram matrix Φ_candᵀΦ_cand by one matrix product (at most GRAM_MAX_CANDIDATES rows) and
+reads later rows from it — the matrix product is about 15× faster per entry, so fits that add
+and delete many bases (Friedman #1 at N = 1000: ~300 adds) gain, and short fits never form it. A re-estimate changes every
 candidate's S and Q by a rank-one term; those changes are deferred and applied DEFER at a
 time as one matrix product (adds are considered at those points, before any delete, and
 before convergence is declared). An iteration costs O(M²) plus O(M_cand·M) amortised, at
@@ -126,15 +129,23 @@ DEFER = 16
 #: kept, so that re-adding one costs O(M_cand) instead of O(N·M_cand) (fits of N ≥ CACHE_MIN_N).
 CACHE_ROWS = 64
 CACHE_MIN_N = 64
+#: Once an α loop has computed GRAM_AFTER_FRACTION · M_cand new columns Φ_candᵀφ_i (one
+#: O(N·M_cand) vector-matrix product per add), the whole Gram matrix Φ_candᵀΦ_cand is formed
+#: instead, by one matrix product (about 15× faster per entry at N = 1000), if it has at most
+#: GRAM_MAX_CANDIDATES rows (8192: 512 MiB); later adds read their column from it.
+GRAM_AFTER_FRACTION = 1.0 / 16.0
+GRAM_AFTER_MIN = 16
+GRAM_MAX_CANDIDATES = 8192
 #: |L_tracked − L_fresh| above DRIFT_TOL · (1 + |L|) counts as a disagreement.
 DRIFT_TOL = 1e-6
 
 _NO_PATH = np.zeros(0)  # ``path`` of an α loop that records nothing
 
 # status of an α loop
-CONVERGED, BUDGET, GROW, FAILED = 0, 1, 2, 3
+CONVERGED, BUDGET, GROW, FAILED, GRAM = 0, 1, 2, 3, 4
 # layout of the state's small integer / float arrays
-I_M, I_FRESH, I_SINCE, I_DRIFT, I_JITTER, I_REFUSED, I_ADDS, I_REESTIMATES, I_DELETES, I_CACHE_NEXT = range(10)
+(I_M, I_FRESH, I_SINCE, I_DRIFT, I_JITTER, I_REFUSED, I_ADDS, I_REESTIMATES, I_DELETES, I_CACHE_NEXT,
+ I_COLUMNS, I_GRAM_AT) = range(12)
 F_BETA, F_L = range(2)
 
 _jit = njit(cache=True, nogil=True, fastmath={"contract"})
@@ -342,7 +353,9 @@ def _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, 
                 iv, fv, N, tt, max_iter, tol, max_cos, path, cache, cache_of, cache_owner):
     """The sequential algorithm at fixed β: at most ``max_iter`` actions. Returns (status,
     iterations): CONVERGED (by the stopping rule), BUDGET (max_iter reached), GROW (an add
-    needs more capacity than the state's arrays have) or FAILED (no factorisation).
+    needs more capacity than the state's arrays have), GRAM (an add would compute a new
+    column Φ_candᵀφ_i after iv[I_GRAM_AT] of them: the caller forms the Gram matrix and calls
+    again) or FAILED (no factorisation).
 
     Re-estimates change every candidate's S and Q by a rank-one term; those changes are
     deferred and applied together (:func:`_flush`) every DEFER re-estimates, before any add
@@ -445,6 +458,8 @@ def _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, 
             i = bi
             if M == cap:
                 return GROW, it
+            if cache_of[i] < 0 and 0 < iv[I_GRAM_AT] <= iv[I_COLUMNS]:
+                return GRAM, it
             for k in range(M):
                 cc[k] = beta * BT[k, i]
             _forward(R, M, cc, r)  # r = R⁻ᵀ β Φ_inᵀ φ_i
@@ -480,6 +495,7 @@ def _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, 
                 for n in range(Phi.shape[0]):
                     phi_i[n] = Phi[n, i]
                 col = np.dot(phi_i, Phi)  # φ_mᵀ φ_i for every candidate m
+                iv[I_COLUMNS] += 1
             # e_m = β (φ_mᵀφ_i − φ_mᵀΦ vec); S_m −= Σ_ii e_m², Q_m −= μ_i e_m
             if M > 0:
                 Bv = np.dot(vec[:M], BT[:M])
@@ -759,14 +775,14 @@ def _maximise_one(Phi, t, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z,
     """:func:`maximise_evidence` for one state and the "converged" schedule, compiled — the
     same rounds (α loop, then :func:`_update_beta_one`), for the online RVM's per-sample fits,
     where the Python loop's call overhead would cost more than the fit. Returns (status,
-    iterations, round tolerance); GROW hands back to Python to enlarge the state, which calls
-    again with the iterations and round tolerance so far."""
+    iterations, round tolerance); GROW and GRAM hand back to Python to enlarge the state or form
+    its Gram matrix, which calls again with the iterations and round tolerance so far."""
     no_path = np.zeros(0)
     while it < max_iter:
         status, n = _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, S, Q, maxcos,
                                 blocked, iv, fv, N, tt, max_iter - it, round_tol, max_cos, no_path, cache,
                                 cache_of, cache_owner)
-        if status == GROW or status == FAILED:
+        if status == GROW or status == GRAM or status == FAILED:
             return status, it + n, round_tol
         converged = status == CONVERGED
         it += max(n, 1 if converged else 0)
@@ -877,7 +893,7 @@ def _setup(Phi, t, normalise, scale, usable, active, alpha_raw, have_alpha, beta
     maxcos = np.zeros(Mc)
     S = np.empty(Mc)
     Q = np.empty(Mc)
-    iv = np.zeros(10, dtype=np.int64)
+    iv = np.zeros(12, dtype=np.int64)
     fv = np.zeros(2)
     iv[I_M] = M
     iv[I_FRESH] = 1  # nothing tracked yet to compare the first recomputation with
@@ -965,6 +981,9 @@ class SparseBayesState:
         self.cache = np.zeros((rows, self.n_cand))
         self.cache_of = np.full(self.n_cand, -1, dtype=np.int64)
         self.cache_owner = np.full(rows, -1, dtype=np.int64)
+        self.gram_formed = False
+        if rows and self.n_cand <= GRAM_MAX_CANDIDATES:
+            self.iv[I_GRAM_AT] = max(GRAM_AFTER_MIN, int(GRAM_AFTER_FRACTION * self.n_cand))
         self._after(ok, 0)
 
     def _allocate(self, cap: int) -> None:
@@ -975,6 +994,26 @@ class SparseBayesState:
         self.Sig = np.zeros((cap, cap))
         self.R = np.zeros((cap, cap))
         self.BT = np.zeros((cap, self.n_cand))
+
+    def _gram(self) -> None:
+        """Φ_candᵀΦ_cand in place of the cache of deleted bases' rows: every candidate's
+        column is then read, not computed (one matrix product, O(N·M_cand²))."""
+        self.cache = self.Phi.T @ self.Phi
+        self.cache_of = np.arange(self.n_cand, dtype=np.int64)
+        self.cache_owner = np.arange(self.n_cand, dtype=np.int64)
+        self.iv[I_GRAM_AT] = 0
+        self.gram_formed = True
+
+    def _resume(self, status: int) -> bool:
+        """Make room (GROW) or form the Gram matrix (GRAM) for the compiled loop to go on;
+        False for any other status."""
+        if status == GROW:
+            self._grow()
+        elif status == GRAM:
+            self._gram()
+        else:
+            return False
+        return True
 
     def _grow(self) -> None:
         """Double the capacity (the in-model arrays keep their first M entries)."""
@@ -1036,9 +1075,8 @@ class SparseBayesState:
                                     self.cache_owner)
             self._after(status != FAILED, jit0)
             done += n
-            if status != GROW:
+            if not self._resume(status):
                 return status, done
-            self._grow()
 
     def maximise(self, max_iter: int, tol: float, fit_beta: bool, inexact: bool,
                  limits: Tuple[float, float]) -> Tuple[int, bool]:
@@ -1053,9 +1091,8 @@ class SparseBayesState:
                 self.cache_owner, bool(fit_beta), float(limits[0]), float(limits[1]), self.extra_n, self.extra_rss,
                 bool(inexact), float(round_tol), int(it))
             self._after(status != FAILED, jit0)
-            if status != GROW:
+            if not self._resume(status):
                 return it, status == CONVERGED
-            self._grow()
 
     def set_beta(self, beta: float) -> None:
         self.fv[F_BETA] = float(beta)
@@ -1098,10 +1135,12 @@ class SparseBayesState:
     @property
     def diagnostics(self) -> dict:
         """Counts of the actions taken (adds, re-estimates, deletes), of full recomputations
-        that disagreed with the tracked L, of jittered factorisations and of refused actions."""
+        that disagreed with the tracked L, of jittered factorisations and of refused actions;
+        the columns Φ_candᵀφ_i computed one at a time, and whether the Gram matrix was formed."""
         return {"adds": int(self.iv[I_ADDS]), "reestimates": int(self.iv[I_REESTIMATES]),
                 "deletes": int(self.iv[I_DELETES]), "drift": int(self.iv[I_DRIFT]), "jitter": int(self.iv[I_JITTER]),
-                "refused": int(self.iv[I_REFUSED])}
+                "refused": int(self.iv[I_REFUSED]), "columns": int(self.iv[I_COLUMNS]),
+                "gram": self.gram_formed}
 
 
 def total_evidence(states: Sequence[SparseBayesState]) -> float:
