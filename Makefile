@@ -14,7 +14,6 @@ PORT   ?= 5000
 FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 table-4.1 fig-4.6 fig-4.7 fig-4.8 fig-4.9 fig-6.2
 
 SWEEP = $(PY) -m sbrl -m hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS) profile=$(PROFILE)
-REPORT_OUT = $(if $(filter smoke,$(PROFILE)),--out outputs/smoke-reports,)
 experiment_of = $(subst .,_,$(subst -,_,$(1)))
 
 .PHONY: setup test reproduce-all report mlflow-ui bench clean clean-runs
@@ -22,9 +21,10 @@ experiment_of = $(subst .,_,$(subst -,_,$(1)))
 setup: $(VENV)/.installed
 
 $(VENV)/.installed: pyproject.toml
+	@echo "make setup: creating $(VENV) and installing sbrl with its extras (quiet; a few minutes on a fresh machine)"
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -e ".[dev,bench,box2d,cluster]"
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[dev,bench,box2d,cluster]"
 	touch $@
 
 test: setup
@@ -33,7 +33,7 @@ test: setup
 # make reproduce-fig-4.3 → the fig_4_3 sweep, then the fig-4.3 report.
 reproduce-%: setup
 	$(SWEEP) experiment=$(call experiment_of,$*)
-	$(PY) -m sbrl.report $* --profile $(PROFILE) $(REPORT_OUT)
+	$(PY) -m sbrl.report $* --profile $(PROFILE)
 
 # Figures that analyse trained agents need the figure that trains them (already FINISHED
 # jobs are skipped, so this costs nothing when it has run).
@@ -42,11 +42,15 @@ reproduce-fig-4.7: reproduce-fig-4.6
 
 reproduce-all: $(addprefix reproduce-,$(FIGURES))
 
+# Paper reports go to reports/ (a figure without paper runs keeps its committed report),
+# smoke reports (PROFILE=smoke) to outputs/smoke-reports/.
 report: setup
-	$(PY) -m sbrl.report --all $(REPORT_OUT)
+	$(PY) -m sbrl.report --all --profile $(PROFILE)
 
 # The MLflow UI on the local store, bound to this machine only.
 mlflow-ui: setup
+	@echo "MLflow UI on http://127.0.0.1:$(PORT): switch the sidebar from GenAI to Model training for the runs tables"
+	@echo "  (or open http://127.0.0.1:$(PORT)/#/experiments/<id>/runs?workflowType=machine_learning); job runs only: tags.sbrl.kind = 'job'"
 	$(VENV)/bin/mlflow ui --backend-store-uri "$${MLFLOW_TRACKING_URI:-sqlite:///$(CURDIR)/mlflow.db}" \
 		--host 127.0.0.1 --port $(PORT)
 

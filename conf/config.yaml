@@ -32,6 +32,16 @@ hydra:
     config:
       override_dirname:
         exclude_keys: [experiment, profile, force]
+  # The terminal: one line per job (start, finish, skip, failure) and warnings; the jobs'
+  # INFO detail goes to their log files (conf/hydra/job_logging/sbrl.yaml). SBRL_VERBOSE=1
+  # (an environment variable: SBRL_VERBOSE=1 python -m sbrl ...) shows it on the terminal.
+  # Hydra's own per-job launch lines are left out: sbrl's job lines name each job.
+  hydra_logging:
+    loggers:
+      hydra._internal.core_plugins.basic_launcher: {level: WARNING}
+      hydra_plugins.hydra_joblib_launcher._core: {level: WARNING}
   callbacks:
+    # before a sweep's jobs start: the experiment, the reaping of killed runs, the sweep's
+    # state for its jobs (number of jobs, FINISHED configs); Ctrl-C of a joblib sweep
     mlflow:
       _target_: sbrl.tracking.SweepCallback

@@ -23,6 +23,15 @@ log = logging.getLogger(__name__)
 CLAIMS = ("C-3.1-rv-order", "C-3.1-buffer-accuracy")
 ARMS = ("orvm", "borvm", "morvm")  # the figure's panels (a), (b), (c)
 PAPER_RVS = {"orvm": 8, "borvm": 24, "morvm": 41}
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 30 paper runs (3 arms × 10 seeds) of 2026-12-15 at commit ac8211a"
+PAPER_NOTES_COMMITS = ("ac8211a",)
+PAPER_NOTES = ("The ordering of the RV counts reproduces, their size does not: our online RVMs keep far "
+               "fewer RVs than the dissertation's 8, 24 and 41 (bottom right), at an accuracy close to "
+               "Tipping's batch RVM for boRVM and moRVM. Each partial_fit runs the fast marginal-likelihood "
+               "algorithm on the stored samples, which prunes redundant bases; the dissertation's "
+               "implementation evidently kept more of them (its buffer rule and stopping criterion are "
+               "not specified in enough detail to tell which step differs).")
 
 
 def relevance_vector_sets(fa) -> list:
@@ -63,7 +72,7 @@ def run(cfg: DictConfig, run) -> None:
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Rendered, curves_by_arm, plot_band
+    from sbrl.report import PaperNotes, Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["rms", "n_rv"])
     arms = [a for a in ARMS if a in runs.arms]
@@ -100,19 +109,14 @@ def report(runs):
     if "metrics.unconverged_share" in final:
         shares = ", ".join(f"{a} {100 * final[final.arm == a]['metrics.unconverged_share'].mean():.0f}%"
                            for a in arms)
-        stopped = (f" Each sample's fit is warm-started from the previous RVs and runs for at most "
-                   f"max_iter = 100 iterations (chapter 3 gives no bound; the configs read chapters 4-6's "
-                   f"maximum of 100 per RVM training as per sample); that bound stopped {shares} of the "
-                   f"per-sample fits before the stopping rule.")
+        notes = (f"Each sample's fit is warm-started from the previous RVs and runs for at most "
+                 f"max_iter = {runs.param('fa.max_iter')} iterations (chapter 3 gives no bound; the configs read "
+                 f"chapters 4-6's maximum of 100 per RVM training as per sample); that bound stopped {shares} of "
+                 f"the per-sample fits before the stopping rule.")
     else:
-        stopped = ""
-    notes = ("The ordering of the RV counts reproduces, their size does not: our online RVMs keep far "
-             "fewer RVs than the dissertation's 8, 24 and 41 (bottom right), at an accuracy close to "
-             "Tipping's batch RVM for boRVM and moRVM. Each partial_fit runs the fast marginal-likelihood "
-             "algorithm on the stored samples, which prunes redundant bases; the dissertation's "
-             "implementation evidently kept more of them (its buffer rule and stopping criterion are "
-             "not specified in enough detail to tell which step differs)." + stopped)
-    return Rendered(figure=fig, data=data, claims=_claims(runs, arms), notes=notes)
+        notes = ""
+    return Rendered(figure=fig, data=data, claims=_claims(runs, arms), notes=notes,
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS))
 
 
 def _draw_fit(ax, fit, label: str) -> None:

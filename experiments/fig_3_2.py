@@ -24,6 +24,13 @@ ARMS = ("l0", "l1", "l2", "l4", "l10")
 OPTIMAL = 1.0       # reward per step of the optimal policy
 WITHIN = 0.05       # "settles": late mean within 5% of the optimum ...
 ACROSS = 0.05       # ... and the late means of the runs differ by at most this (std)
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 50 paper runs (5 arms × 10 seeds) of 2026-12-12 whose report was committed in 3b4ed88"
+PAPER_NOTES = (
+    "- β from the stored samples only against β pooled over every forgotten residual (`fa.beta_memory=null`, "
+    "the regression default): with the pooled β this figure's earlier paper-scale run (commit 7b862cf) had "
+    "l = 4 optimal in 10/10 runs and l = 0 in 4/10. The stored-only estimate rests on the l + #RV stored "
+    "samples, few with a small buffer, and is noisier.")
 
 run = run_online_job
 
@@ -51,7 +58,7 @@ def arm_stats(curves, policy_curves):
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Rendered, curves_by_arm, plot_band
+    from sbrl.report import PaperNotes, Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["reward", "n_rv", "optimal_fraction"])
     arms = sorted((a for a in runs.arms if a in ARMS), key=buffer_of)
@@ -84,7 +91,8 @@ def report(runs):
     fig.tight_layout()
 
     stats = arm_stats(curves, policy)
-    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats))
+    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats, runs),
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
 
 
 def _fmt(arm, s):
@@ -123,24 +131,29 @@ def _claims(stats):
     return claims
 
 
-def _notes(stats):
+def _notes(stats, runs):
     rows = ["## Per arm (late window)", "", "| l | late reward (mean ± across-run std) | within-run std | "
             "worst run | optimal greedy policy at the end |", "|---|---|---|---|---|"]
     for arm in sorted(stats, key=buffer_of):
         s = stats[arm]
         rows.append(f"| {buffer_of(arm)} | {s['mean']:.3f} ± {s['across']:.3f} | {s['within']:.3f} | "
                     f"{s['min_run']:.3f} | {s['optimal_runs']}/{s['runs']} |")
+    episodes, steps = runs.param("agent.n_episodes"), runs.param("agent.steps_per_episode")
+    try:
+        samples = f" ({int(episodes) * int(steps)} samples)"
+    except ValueError:
+        samples = ""
     rows += ["", "## Protocol and choices", "",
-             "- Algorithm 1 with SARSA targets y = r + 0.99 Q(s', a'); before every update the stored RV "
-             "and buffer targets are refreshed to the current Q (t_RV = Q(X_RV)).",
-             "- Not given by the dissertation, chosen here: 50 episodes of 50 steps (2500 samples), start state "
-             "uniform at every episode, ε-greedy 1 → 0.01 decayed once per episode (as fig-3.3), RBF γ_k = 1 on "
-             "(s, a) standardised by the bounds (sbrl.kernels; pilot in conf/arm/fig_3_2/l0.yaml).",
-             "- β re-estimated at every update from the stored samples only (RVs and buffer; `fa.beta_memory=0`, "
-             "the orvm_rl default of every chapter-3 RL figure, chosen on the chain: fig-3.3 notes). With β pooled "
-             "over every forgotten residual instead (`fa.beta_memory=null`, the regression default) this figure's "
-             "earlier paper-scale run (commit 7b862cf) had l = 4 optimal in 10/10 runs and l = 0 in 4/10: the "
-             "stored-only estimate rests on the l + #RV stored samples, few with a small buffer, and is noisier.",
+             f"- Algorithm 1 with SARSA targets y = r + {runs.param('agent.discount')} Q(s', a'); before every "
+             "update the stored RV and buffer targets are refreshed to the current Q (t_RV = Q(X_RV)).",
+             f"- Not given by the dissertation, chosen here: {episodes} episodes of {steps} steps{samples} per run, "
+             f"start state uniform at every episode, ε-greedy {runs.param('exploration.start')} → "
+             f"{runs.param('exploration.end')} decayed once per episode (as fig-3.3), RBF γ_k = "
+             f"{runs.param('fa.gamma')} on (s, a) standardised by the bounds (sbrl.kernels; pilot in "
+             "conf/arm/fig_3_2/l0.yaml).",
+             f"- β re-estimated at every update from the stored samples only (RVs and buffer; `fa.beta_memory="
+             f"{runs.param('fa.beta_memory')}`, the orvm_rl default of every chapter-3 RL figure, chosen on the "
+             "chain: fig-3.3 notes).",
              "- Greedy policy: argmax_a Q(s, a) evaluated exactly from both states every episode.",
              "- The dissertation's optimal policy is a = 1 − s: switch out of state 0, stay in state 1.",
              "- The dissertation sees convergence from l = 4 on; the table above shows where ours starts."]

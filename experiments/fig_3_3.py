@@ -44,6 +44,12 @@ STATES_ARMS = ("n11_states", "n21", "n41_states", "n101_states")
 PAPER_SIZE = {11: 10, 21: 20, 41: 40, 101: 100}
 COLOR = {11: "C0", 21: "C1", 41: "C2", 101: "C3"}
 ALMOST = 0.9  # "almost optimal": at least 90% of the optimal mean reward per step
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 70 paper runs (7 arms × 10 seeds) of 2026-12-12 whose report was committed in dbc5ff1"
+PAPER_NOTES = (
+    "The claim arms were configured before the *_states arms were run, and the claims are judged on them; "
+    "which width convention the dissertation used decides the verdicts (compare the two conventions in the "
+    "per-arm table and the claims' notes).")
 
 run = run_online_job
 
@@ -84,7 +90,7 @@ def arm_stats(history, arms):
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Rendered, curves_by_arm, plot_band
+    from sbrl.report import PaperNotes, Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["reward", "greedy_reward", "n_rv", "optimal_reward"])
     arms = sorted((a for a in runs.arms if a in ARMS + STATES_ARMS), key=lambda a: (size_of(a), a))
@@ -105,7 +111,8 @@ def report(runs):
     ax.axhline(1.0, color="k", linestyle=":", linewidth=0.8)
     ax.set_xlabel("episode")
     ax.set_ylabel("reward per step / optimum (learning episode)")
-    ax.set_title(f"fig-3.3: boRVM-RL (l = 10), chains ({runs.profile}, {len(runs)} runs; 95% band)")
+    ax.set_title(f"fig-3.3: boRVM-RL (l = {runs.param('fa.buffer_size')}), chains ({runs.profile}, "
+                 f"{len(runs)} runs; 95% band)")
     ax.legend(fontsize=8)
     for ax, group, title in ((axes[1], claim_arms, "γ_k = 30 on the standardised chain (claims)"),
                              (axes[3], states_arms, "width fixed in states: k(neighbours) = 0.41")):
@@ -125,7 +132,8 @@ def report(runs):
     ax.set_ylabel("number of RVs (mean ± std)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats))
+    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats, runs),
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
 
 
 def neighbour_kernel(frame):
@@ -202,10 +210,17 @@ def _claims(stats):
     return claims
 
 
-def _notes(stats):
+def _notes(stats, runs):
+    from sbrl.report import counted
+
+    claim_rvs = [stats[a]["late_rv"] for a in ARMS if a in stats]
+    rv_range = (f"while the late mean #RV of the claim arms lies between {min(claim_rvs):.1f} and "
+                f"{max(claim_rvs):.1f}" if claim_rvs else "")
+    episodes, steps = runs.param("agent.n_episodes"), runs.param("agent.steps_per_episode")
+    claim_gamma = "/".join(sorted({runs.param("fa.gamma", a) for a in ARMS if a in runs.arms})) or "?"
     rows = ["## Per arm (last-window statistics, relative to the optimum)", "",
-            "The claim arms n11–n101 use γ_k = 30 on inputs standardised by the chain's bounds; the *_states arms "
-            "fix the width in states instead (n21 is both).", "",
+            f"The claim arms n11–n101 use γ_k = {claim_gamma} on inputs standardised by the chain's bounds; the "
+            "*_states arms fix the width in states instead (n21 is both).", "",
             "| arm | states | k(neighbour states) | optimum (reward/step) | greedy (mean, worst run) "
             "| late greedy evaluations almost optimal | online (mean ± within-run std) | #RV |",
             "|---|---|---|---|---|---|---|---|"]
@@ -223,9 +238,8 @@ def _notes(stats):
              "with a low share it is stuck away from it.",
              "", "One γ_k on inputs standardised by the chain's bounds is one width relative to the chain: in states "
              "it is narrow on the short chains (near tabular at 11 states, k(neighbour states) in the table) and "
-             "broad on the long ones, while the RVs kept stay between about 5 and 20. The dissertation gives no "
-             "width; the claim arms were configured before the *_states arms were run, and the claims are judged on "
-             "them. Compare the two conventions in the table: which one the dissertation used decides the verdicts.",
+             f"broad on the long ones{', ' + rv_range if rv_range else ''}. The dissertation gives no width; the "
+             "claims are judged on the claim arms. Compare the two conventions in the table.",
              "", "## Final Q against the feasible range", "",
              *q_range_rows({a: stats[a]["q_range"] for a in sorted(stats, key=lambda a: (a not in ARMS, size_of(a)))
                             if stats[a].get("q_range")}, str),
@@ -238,15 +252,18 @@ def _notes(stats):
              "- Sizes: the env has 2b + 1 states, so 10, 20, 40, 100 are run as 11, 21, 41, 101 (b = 5, 10, 20, 50). "
              "For b < 10 only s = 0 is rewarded.",
              "- Absorbing ends (the dissertation's equation, the env default): the optimum from a uniform start "
-             "is below 1, hence the curves relative to the DP optimum over 500-step episodes.",
-             "- Each episode starts from a uniform random state (the env's start distribution); ε decays "
-             "per episode from 1 to 0.01 over the 500 episodes.",
-             "- boRVM l = 10, RBF γ_k = 30 on (state index, action) standardised by the chain's bounds "
+             f"is below 1, hence the curves relative to the DP optimum over {steps}-step episodes.",
+             f"- {episodes} episodes of {steps} steps per run. Each episode starts from a uniform random state (the "
+             f"env's start distribution); ε decays per episode from {runs.param('exploration.start')} to "
+             f"{runs.param('exploration.end')} over the {runs.param('exploration.steps')} episodes.",
+             f"- boRVM l = {runs.param('fa.buffer_size')}, RBF γ_k = {claim_gamma} "
+             "(the claim arms) on (state index, action) standardised by the chain's bounds "
              "(sbrl.kernels; pilots in conf/experiment/fig_3_3.yaml).",
              "- β from the stored samples only (RVs and buffer; `fa.beta_memory=0`, the orvm_rl default): eq. 2.14 "
              "on the oRVM's Φ. See below for why not the pooled estimate the OnlineRVM uses for regression.",
-             "- Greedy evaluation: exact (transition table), from every state, every 10 episodes.",
-             "", "## Why β comes from the stored samples", "",
+             "- Greedy evaluation: exact (transition table), from every state, every "
+             f"{counted(runs.param('agent.eval_every'), 'episode').removeprefix('1 ')}.",
+             "", "## Why β comes from the stored samples (pilot runs, not the runs of this report)", "",
              "- For fixed regression targets (fig-3.1) the OnlineRVM pools the residuals of every forgotten sample into "
              "β. Under Algorithm 1 that estimate collapses: when the agent first reaches the goal the TD targets "
              "there grow fast (max Q at the goal 1 → 15–18 within an episode), the stale residuals of forgotten "

@@ -116,11 +116,30 @@ def report(runs):
     q_range = final_q_range(runs, "q_starts")
     for arm in stats:
         stats[arm]["q_range"] = q_range.get(arm)
-    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats))
+    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats, runs))
 
 
 def _pct(x):
     return "–" if x is None else f"{x:.0%}"
+
+
+MORVM = ("morvm_egreedy", "morvm_softmax")
+
+
+def _arm_param(runs, key, arms) -> str:
+    """A config value of the given arms' runs as text ('?' if none logged it)."""
+    values = sorted({v for a in arms if a in runs.arms for v in runs.param_values(key, a)})
+    return "/".join(values) or "?"
+
+
+def _gptd_range(stats) -> str:
+    """Whether GPTD's final Q stays in the feasible range in these runs."""
+    qr = stats.get("gptd", {}).get("q_range")
+    if not qr:
+        return ""
+    if qr["outside"] == 0:
+        return " GPTD, with its fixed noise σ0, stays in range in every run."
+    return f" GPTD's final Q leaves it in {qr['outside']:.0%} of the runs."
 
 
 def _claims(stats):
@@ -172,8 +191,11 @@ def _claims(stats):
     return claims
 
 
-def _notes(stats):
-    rows = ["## Per arm", "", "| arm | greedy by ep. 200 | greedy at the end | online at the end (± within-run std) "
+def _notes(stats, runs):
+    from sbrl.report import counted
+
+    by = next(iter(stats.values()))["by"] if stats else BY_EPISODE
+    rows = ["## Per arm", "", f"| arm | greedy by ep. {by} | greedy at the end | online at the end (± within-run std) "
             "| bases during training (mean, runs min–max) | final bases |", "|---|---|---|---|---|---|"]
     for arm in ARMS:
         if arm not in stats:
@@ -190,20 +212,27 @@ def _notes(stats):
              "diverged TD fit. With Δt = 0.1, s' is a small step from s; under the broad kernel their features are "
              "nearly equal, and fitting y = r + γ Q(s', a') at s exactly (β from the stored samples, whose "
              "refreshed targets the model already fits) takes large weights on nearly collinear RVs "
-             "(the last two columns), which grow without bound as the targets feed back. GPTD, with its fixed noise σ0, stays in range.",
+             "(the last two columns), which grow without bound as the targets feed back." + _gptd_range(stats),
              "",
              "## Protocol and choices", "",
              "- Absorbing walls (the dissertation's equations, the env default): a marble that reaches x = ±5 "
              "stays there with v = 0 and earns 0 for the rest of the episode.",
              "- Start: x ~ U(−5, 5), v = 0 at every episode (the env's distribution); exploration decays once per episode.",
-             "- moRVM-RL: one boRVM (l = 10) per action on (x, v) standardised by the env's bounds (sbrl.kernels), "
-             "RBF γ_k = 1; only the output of the action taken learns from a sample, re-estimating its own β from "
+             f"- {runs.param('agent.n_episodes')} episodes of {runs.param('agent.steps_per_episode')} steps per run.",
+             f"- moRVM-RL: one boRVM (l = {_arm_param(runs, 'fa.buffer_size', MORVM)}) per action on (x, v) "
+             "standardised by the env's bounds (sbrl.kernels), "
+             f"RBF γ_k = {_arm_param(runs, 'fa.gamma', MORVM)}; only the output of the action taken learns from a "
+             "sample, re-estimating its own β from "
              "its stored samples (`fa.beta_memory=0`, the morvm_rl default; why: the fig-3.3 notes).",
-             "- GPTD: GPSARSA on (x, v, a) standardised by the bounds, ν = 0.01, σ0 = 0.1, γ_k = 1 (as moRVM; pilot "
-             "in conf/arm/fig_3_4/morvm_egreedy.yaml), ε-greedy 1 → 0.1.",
-             "- Greedy evaluation every 10 episodes from 10 fixed start states; reference = the best switching-line "
+             f"- GPTD: GPSARSA on (x, v, a) standardised by the bounds, ν = {_arm_param(runs, 'fa.nu', ('gptd',))}, "
+             f"σ0 = {_arm_param(runs, 'fa.sigma0', ('gptd',))}, γ_k = {_arm_param(runs, 'fa.gamma', ('gptd',))} "
+             "(pilot in conf/arm/fig_3_4/morvm_egreedy.yaml), ε-greedy "
+             f"{_arm_param(runs, 'exploration.start', ('gptd',))} → {_arm_param(runs, 'exploration.end', ('gptd',))}.",
+             f"- Greedy evaluation every {counted(runs.param('agent.eval_every'), 'episode').removeprefix('1 ')} "
+             f"from {counted(runs.param('evaluation.n_start_states'), 'fixed start state')}; reference = the best "
+             "switching-line "
              "controller a = −sign(x + c v), c ∈ [0, 6], on the same states.",
-             "", "## Pilots (500-episode exploration schedule)", "",
+             "", "## Pilots (single-seed runs outside this report, 500-episode exploration schedule)", "",
              "- ε-greedy, seed 0: greedy 0.88 of the reference at episode 180. Seed 1: 0.95 at episode 300, then every "
              "output's β falls below 0.01 and the greedy reward to 0.01 by episode 400. Softmax, seed 0: 0.76 at "
              "episode 200; seed 1: at most 0.02 except 0.68 at episode 450.",

@@ -14,8 +14,9 @@ from experiments._rl import run_minibatch_job
 CLAIMS = ("C-4.3-rvm-fewest-steps", "C-4.3-nn-oscillates", "C-4.3-gptd-stable-slower")
 LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
 COLORS = {"rvm": "tab:blue", "nn": "tab:orange", "gptd": "tab:green"}
-NOTES = """## What we found
-
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 30 paper runs (3 arms × 10 seeds) of 2026-12-12 whose report was committed in 5f41f06"
+PAPER_NOTES = """\
 - **RVM-RL oscillates; neural fitted Q does not.** With c = 1 (section 4.2.1) the target FA
   is replaced by every accepted minibatch RVM, so each greedy evaluation follows an RVM fitted
   to one minibatch plus ~20 transferred RVs. Most minibatches give a policy that reaches the
@@ -46,10 +47,36 @@ def late_statistics(curves, end: int = END, late: int = LATE):
     return stats
 
 
+def minibatch_xlabel(runs) -> str:
+    """The x axis of a minibatch learning curve, with the runs' minibatch size."""
+    return f"minibatch ({runs.param('agent.samples_per_minibatch')} samples each)"
+
+
+def protocol_notes(runs, curves, bases, arms) -> str:
+    """The counts of these runs (from their params) and the bases the kernel arms end with
+    (``bases``: arm → (steps, runs × steps) of ``n_rv``): the data-derived notes of the
+    minibatch figures (fig-4.3, fig-4.6)."""
+    from sbrl.report import counted
+
+    seeds = sorted({int(n) for n in runs.frame.groupby("arm").size()})
+    per_arm = [f"{LABELS.get(a, a)} {runs.param('agent.n_minibatches', a)}" for a in arms if a in curves]
+    rows = ["## These runs", "",
+            f"- Minibatches per run: {', '.join(per_arm)}, of {runs.param('agent.samples_per_minibatch')} samples; "
+            f"{counted('/'.join(map(str, seeds)), 'seed')} per arm. After every minibatch, greedy episodes from "
+            f"{counted(runs.param('evaluation.n_start_states'), 'fixed start state')}, at most "
+            f"{runs.param('evaluation.max_steps')} steps each (metric `{runs.param('evaluation.metric')}`)."]
+    ends = [f"{LABELS.get(a, a)} {bases[a][1][:, -1].mean():.1f} (runs {bases[a][1][:, -1].min():.0f}–"
+            f"{bases[a][1][:, -1].max():.0f})" for a in arms if a in bases]
+    if ends:
+        rows.append(f"- Bases at the end of the run (RVs of the target FA, GPTD's dictionary; mean over runs): "
+                    f"{'; '.join(ends)}. The dissertation's RVM-RL keeps 11.5 RVs on average (Table 4.1).")
+    return "\n".join(rows)
+
+
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Rendered, curves_by_arm, plot_band
+    from sbrl.report import PaperNotes, Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["steps", "n_rv"])
     curves = curves_by_arm(history, "steps")
@@ -57,7 +84,7 @@ def report(runs):
     for arm in ("rvm", "nn", "gptd"):
         if arm in curves:
             plot_band(ax, *curves[arm], label=LABELS[arm], color=COLORS[arm])
-    ax.set_xlabel("minibatch (1000 samples each)")
+    ax.set_xlabel(minibatch_xlabel(runs))
     ax.set_ylabel("steps to reach the goal (greedy)")
     ax.set_title(f"fig-4.3: mountain car ({runs.profile}, {len(runs)} runs; 95% bootstrap band)")
     ax.legend()
@@ -70,16 +97,22 @@ def report(runs):
     ax_rv.legend()
     fig.tight_layout()
 
-    stats = late_statistics(curves, end=min(END, _n(curves)), late=min(LATE, _n(curves)))
+    # the curves start at step 0 (the untrained agent): the windows cover minibatches only
+    n = max(_n(curves) - 1, 1) if curves else END
+    end, late = min(END, n), min(LATE, n)
+    stats = late_statistics(curves, end=end, late=late)
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
-    return Rendered(figure=fig, data=data, claims=_claims(stats), notes=NOTES)
+    return Rendered(figure=fig, data=data, claims=_claims(stats, end, late),
+                    notes=protocol_notes(runs, curves, {a: rv_curves[a] for a in ("rvm", "gptd") if a in rv_curves},
+                                         ("rvm", "nn", "gptd")),
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
 
 
 def _n(curves):
     return min(values.shape[1] for _, values in curves.values())
 
 
-def _claims(stats):
+def _claims(stats, end: int = END, late: int = LATE):
     from sbrl.report import Claim
 
     have = all(a in stats for a in ("rvm", "nn", "gptd"))
@@ -92,10 +125,10 @@ def _claims(stats):
     return [
         Claim("C-4.3-rvm-fewest-steps", "RVM-RL needs the fewest steps at the end", measured,
               bool(rvm["final"] < nn["final"] and rvm["final"] < gptd["final"]),
-              note=f"final = mean over the last {END} minibatches and all runs"),
+              note=f"final = mean over the last {end} minibatches and all runs"),
         Claim("C-4.3-nn-oscillates", "NN oscillates near the optimum (largest late variation)", measured,
               bool(nn["variation"] > rvm["variation"] and nn["variation"] > gptd["variation"]),
-              note=f"variation = within-run std of the steps over the last {LATE} minibatches, mean over runs"),
+              note=f"variation = within-run std of the steps over the last {late} minibatches, mean over runs"),
         Claim("C-4.3-gptd-stable-slower", "GPTD converges stably, to more steps than RVM-RL", measured,
               bool(gptd["final"] > rvm["final"] and gptd["variation"] < nn["variation"]),
               note="stable = late variation below NN's; slower = more final steps than RVM-RL"),

@@ -10,15 +10,16 @@ least 0.9 over the last 10 minibatches of the window.
 from __future__ import annotations
 
 from experiments._rl import run_minibatch_job
-from experiments.fig_4_3 import COLORS, LABELS  # the same arms, the same colours
+from experiments.fig_4_3 import COLORS, LABELS, minibatch_xlabel, protocol_notes  # the same arms
 
 CLAIMS = ("C-4.6-rvm-balances", "C-4.6-baselines-need-more")
 NEAR_ONE, WINDOW = 0.9, 10
 
 run = run_minibatch_job
 
-NOTES = """## What we found
-
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 30 paper runs (3 arms × 10 seeds) of 2026-12-12 whose report was committed in 1ce0382"
+PAPER_NOTES = """\
 - **RVM-RL does not learn to balance in 100 minibatches here.** With c = 0.1 every accepted
   minibatch RVM moves the target only a tenth of the way, and the union of snapshot bases
   grows by ~20 RVs per minibatch to about 2000 (weights of old bases fade as 0.9^k but never
@@ -45,7 +46,7 @@ def level_at(values, minibatch: int, window: int = WINDOW) -> float:
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Claim, Rendered, curves_by_arm, plot_band
+    from sbrl.report import Claim, PaperNotes, Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["mean_reward", "n_rv"])
     curves = curves_by_arm(history, "mean_reward")
@@ -53,17 +54,22 @@ def report(runs):
     for arm in ("rvm", "nn", "gptd"):
         if arm in curves:
             plot_band(ax, *curves[arm], label=LABELS[arm], color=COLORS[arm])
-    ax.axvline(100, color="grey", linestyle=":", linewidth=1)
-    ax.set_xlabel("minibatch (1000 samples each)")
+    if "rvm" in curves:  # the end of RVM-RL's run, the dissertation's 100 minibatches
+        ax.axvline(curves["rvm"][1].shape[1] - 1, color="grey", linestyle=":", linewidth=1)
+    ax.set_xlabel(minibatch_xlabel(runs))
     ax.set_ylabel("average reward per step (greedy)")
     ax.set_ylim(-0.02, 1.05)
     ax.set_title(f"fig-4.6: pole balancing ({runs.profile}, {len(runs)} runs; 95% bootstrap band)")
     ax.legend()
     fig.tight_layout()
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
+    bases = {a: c for a, c in curves_by_arm(history, "n_rv").items() if a in ("rvm", "gptd")}
+    notes = protocol_notes(runs, curves, bases, ("rvm", "nn", "gptd"))
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS)
 
     if not all(a in curves for a in LABELS):
-        return Rendered(fig, data, [Claim(c, "", "needs the rvm, nn and gptd arms", None) for c in CLAIMS])
+        return Rendered(fig, data, [Claim(c, "", "needs the rvm, nn and gptd arms", None) for c in CLAIMS],
+                        notes=notes, paper_notes=paper_notes)
     half = curves["rvm"][1].shape[1] - 1  # 100 at paper scale
     full = curves["nn"][1].shape[1] - 1   # 200 at paper scale
     rvm = level_at(curves["rvm"][1], half)
@@ -71,10 +77,10 @@ def report(runs):
     g_half, g_full = level_at(curves["gptd"][1], half), level_at(curves["gptd"][1], full)
     claims = [
         Claim("C-4.6-rvm-balances", "RVM-RL reaches an average reward near 1.0 within 100 minibatches",
-              f"RVM-RL {rvm:.3f} (minibatches {half - WINDOW + 1}-{half})", bool(rvm >= NEAR_ONE),
-              note=f"near 1.0 = at least {NEAR_ONE}, mean over runs and the last {WINDOW} minibatches"),
+              f"RVM-RL {rvm:.3f} (minibatches {max(1, half - WINDOW + 1)}-{half})", bool(rvm >= NEAR_ONE),
+              note=f"near 1.0 = at least {NEAR_ONE}, mean over runs and the last {min(WINDOW, half)} minibatches"),
         Claim("C-4.6-baselines-need-more", "NN and GPTD do not within 100 minibatches; they do by 200",
               f"NN {nn_half:.3f} at {half}, {nn_full:.3f} at {full}; GPTD {g_half:.3f} at {half}, {g_full:.3f} at {full}",
               bool(nn_half < NEAR_ONE and g_half < NEAR_ONE and nn_full >= NEAR_ONE and g_full >= NEAR_ONE)),
     ]
-    return Rendered(figure=fig, data=data, claims=claims, notes=NOTES)
+    return Rendered(figure=fig, data=data, claims=claims, notes=notes, paper_notes=paper_notes)

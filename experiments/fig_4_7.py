@@ -16,6 +16,12 @@ from sbrl.agents.common import greedy_evaluation
 
 CLAIMS = ("C-4.7-centred-upright",)
 CENTRE, UPRIGHT = 1.2, np.pi / 3
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = ("the 10 paper runs of 2026-12-12 whose report was committed in db5fb94 (on the fig-4.6 "
+                    "paper runs of report commit 1ce0382)")
+PAPER_NOTES = ("The claim fails because the trajectory is that of fig-4.6's RVM-RL agents, which did not "
+               "learn to balance (average reward about 0.48 after 100 minibatches; see fig-4.6's notes): the "
+               "pole falls (max |θ-π| reaches π) and the cart reaches the end of the track (max |x| 2.4 m).")
 
 
 def run(cfg, run) -> None:
@@ -35,7 +41,7 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Rendered
+    from sbrl.report import Claim, PaperNotes, Rendered
 
     first = runs.frame.iloc[0]
     states = runs.npz(first.run_id, "trajectory")["states"]
@@ -55,12 +61,19 @@ def report(runs):
     data = runs.frame[["seed", "metrics.max_abs_x", "metrics.max_abs_angle_error", "metrics.mean_reward",
                        "metrics.centred_upright"]].rename(columns=lambda c: c.replace("metrics.", ""))
     share = float(data["centred_upright"].mean())
+    steps = runs.param("max_steps")
     claim = Claim(CLAIMS[0], "the cart stays near the centre and θ near π for the whole run",
                   f"{share:.0%} of {len(data)} runs; max |x| median {data['max_abs_x'].median():.2f} m, "
                   f"max |θ-π| median {data['max_abs_angle_error'].median():.2f} rad",
-                  bool(share >= 0.8), note=f"per run: |x| < {CENTRE} m and |θ-π| < π/3 at all 1000 steps; "
+                  bool(share >= 0.8), note=f"per run: |x| < {CENTRE} m and |θ-π| < π/3 at all {steps} steps; "
                                           "holds if at least 80% of runs do")
-    notes = ("The claim fails because the trajectory is that of fig-4.6's RVM-RL agents, which did not "
-             "learn to balance (average reward about 0.48 after 100 minibatches; see fig-4.6's notes): the "
-             "pole falls (max |θ-π| reaches π) and the cart reaches the end of the track (max |x| 2.4 m).")
-    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim], notes=notes)
+    fell = int((data["max_abs_angle_error"] >= UPRIGHT).sum())
+    notes = (f"These {len(data)} trajectories are those of the final agents of fig-4.6's RVM-RL runs of the same "
+             f"profile ({runs.profile}), {steps} greedy steps each. The pole leaves the rewarded band "
+             f"(|θ-π| ≥ π/3) in {fell} of them; over the runs, max |x| ranges {data['max_abs_x'].min():.2f}–"
+             f"{data['max_abs_x'].max():.2f} m, max |θ-π| {data['max_abs_angle_error'].min():.2f}–"
+             f"{data['max_abs_angle_error'].max():.2f} rad, and the mean reward per step is "
+             f"{data['mean_reward'].mean():.3f}.")
+    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim], notes=notes,
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS),
+                    caption=f"A greedy {steps}-step pole-balancing trajectory of the trained RVM-RL agent (Figure 4.7).")

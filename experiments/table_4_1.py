@@ -151,7 +151,7 @@ def report(runs):
 
     window = sorted(set(sv["max_samples"].dropna().astype(int))) if "max_samples" in sv else []
     return Rendered(figure=fig, data=data, claims=[_claim(stats["n_sv"], rv_stats, rvm_missing, window, sv)],
-                    notes=_notes(sv, window))
+                    notes=_notes(sv, window, runs))
 
 
 def _fmt(s) -> str:
@@ -193,31 +193,44 @@ def _draw_table(ax, stats, rv_stats, profile) -> None:
     ax.set_title("Table 4.1: number of SVs and RVs in mountain car (final, per run)", fontsize=10)
 
 
-def _notes(sv, window) -> str:
+def _notes(sv, window, runs) -> str:
     learned = (f"- The SVR agent's greedy policy needs {sv['steps'].mean():.0f} steps to the goal at the end of "
-               "the run, averaged over runs and start states (1000 = never reached): the counts are those of "
-               "the agent as it is, learning or not.\n" if "steps" in sv else "")
+               f"the run, averaged over runs and start states ({runs.param('evaluation.max_steps')} = never "
+               "reached): the counts are those of the agent as it is, learning or not.\n" if "steps" in sv else "")
     timing = ""
     for key, what in (("run_seconds", "Wall-clock"), ("run_cpu_seconds", "CPU")):
         seconds = sv[key].dropna() if key in sv else []
         if len(seconds):
             timing += (f" {what} time per run: mean {np.mean(seconds):.0f} s (min {np.min(seconds):.0f}, "
                        f"max {np.max(seconds):.0f}).")
+    minibatches = int(sv["minibatches"].max()) if len(sv) else 0
+    samples = runs.param("agent.samples_per_minibatch")
+    budget = ""
+    cpu = sv["run_cpu_seconds"].dropna() if "run_cpu_seconds" in sv else []
+    if len(cpu) and minibatches and samples.isdigit():
+        updates = 2 * minibatches * int(samples)  # critic and actor, one update each per step
+        per_update = float(np.mean(cpu)) / updates
+        full = per_update * 2 * 200 * 1000
+        budget = (f"- Budget: these runs spent {1000 * per_update:.1f} ms of CPU per SVR update on average (two "
+                  f"updates per step, our Python AOSVR's bookkeeping), so the full protocol of 200 minibatches of "
+                  f"1000 steps would take about {full / 60:.0f} min of CPU per run; the paper profile of this table "
+                  "therefore learns for fewer minibatches (`scales.paper.n_minibatches`; the full protocol is "
+                  f"`agent.n_minibatches=200`).{timing}\n")
+    elif timing:
+        budget = f"- Budget:{timing}\n"
     return (
         "## Protocol and choices\n\n"
+        f"- These runs: {minibatches} minibatches of {samples} samples per run, {len(sv)} seeds.\n"
         "- SVR side: `sbrl.agents.svr_actor_critic` — our reading of Lee, Kim & Lee (2010), ref. [62], "
         "whose text we could not consult: a Sutton & Barto (1998, section 6.6) actor-critic whose critic "
         "V(s) and actor preferences p(s, a) are accurate online SVRs (Ma et al. 2003), one new sample each "
         "per step; Gibbs softmax over p. Its parameters are not in the dissertation; ours are from pilots "
         "(`conf/arm/table_4_1/svr_ac.yaml`).\n"
         f"- Each SVR keeps a sliding window of its most recent samples ({', '.join(map(str, window)) or '?'}): "
-        "without it the kernel matrix would grow to 200 000 x 200 000 per run. The window bounds each "
-        "SVR's count by its size.\n"
+        "without it the kernel matrix would grow with every sample, to 200 000 x 200 000 over the dissertation's "
+        "200 minibatches of 1000 samples. The window bounds each SVR's count by its size.\n"
         "- The count compared is critic + actor SVs (samples with theta != 0: AOSVR's margin and error "
         "sets) at the end of the run; RVM-RL's is the final `n_rv` of fig-4.3's rvm arm.\n"
-        "- Budget: our Python AOSVR spends about 2 ms per SVR update in its bookkeeping (two updates per "
-        "step), so 200 minibatches of 1000 steps would take about 14 min of CPU per run; the paper profile of this table "
-        "therefore learns for fewer minibatches (`scales.paper.n_minibatches`; the full protocol is "
-        f"`agent.n_minibatches=200`).{timing}\n"
+        + budget
         + learned
     )

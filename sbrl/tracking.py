@@ -11,9 +11,11 @@ Reliability rules (they are tested):
   (:class:`SweepCallback`), and every write retries while the database is locked.
 - A job whose run with the same resolved config already FINISHED is skipped (``force=true``
   re-runs it). The config hash leaves out only what cannot change a result (``force``).
-- A job that raises ends its run FAILED; one interrupted (Ctrl-C, SIGTERM) ends it KILLED;
+- A job that raises ends its run FAILED; one that received SIGINT or SIGTERM ends it KILLED,
+  whatever exception the interrupt became on its way out (the signal handler records it);
   a job killed outright (SIGKILL, power loss) is marked KILLED by the next job on the same
-  host, which finds its process gone. No job ever touches another live job's run.
+  host, or by its sweep's parent process, which find its process gone. No job ever touches
+  another live job's run. A process that was interrupted starts no further job.
 - Metrics are buffered and written in batches; what was buffered is flushed before the run
   is closed, whatever the outcome.
 """
@@ -27,6 +29,7 @@ import os
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 from contextlib import contextmanager
@@ -43,6 +46,8 @@ log = logging.getLogger(__name__)
 T = TypeVar("T")
 # Reports download many small artifacts; MLflow's per-download progress bar is noise there.
 os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
+# MLflow's INFO lines (creating or migrating a store's tables) are noise on a job's terminal.
+os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "WARNING")
 
 #: Tag names (MLflow's own ``mlflow.*`` tags are set beside them).
 TAG_FIGURE = "sbrl.figure"
@@ -54,6 +59,8 @@ TAG_CONFIG_HASH = "sbrl.config_hash"
 TAG_GIT = "sbrl.git_commit"
 TAG_HOST = "sbrl.host"
 TAG_PID = "sbrl.pid"
+TAG_SWEEP = "sbrl.sweep"  # the id of the sweep (python -m sbrl -m ...) that started the run
+TAG_JOB = "sbrl.job"  # the job's one-line label: figure, arm, seed and its other overrides
 NOTE = "mlflow.note.content"  # the description the MLflow UI shows
 
 
@@ -150,15 +157,26 @@ def interrupts_deferred():
 
 
 def ensure_experiment(mlflow_client, figure: str, caption: str = "") -> str:
-    """The id of the figure's MLflow experiment, created (with its caption) if new."""
+    """The id of the figure's MLflow experiment, created (with its caption) if new.
+
+    The experiment is tagged ``mlflow.experimentKind = custom_model_development`` (MLflow
+    3's "Machine learning" kind; an existing experiment gets the tag if it has none), so
+    MLflow 3 UIs that read the tag open it on its runs table, not on the GenAI traces
+    onboarding. (Newer MLflow 3 UIs, 3.18 among them, decide the view by the sidebar's
+    "GenAI / Model training" switch, or ``?workflowType=machine_learning`` in the URL.)
+    """
+    kind_tag, kind = "mlflow.experimentKind", "custom_model_development"
     exp = with_retry(mlflow_client.get_experiment_by_name, figure)
     if exp is None:
+        tags = {kind_tag: kind}
+        if caption:
+            tags[NOTE] = caption
         try:
             exp_id = with_retry(
                 mlflow_client.create_experiment,
                 figure,
                 artifact_location=artifact_location(tracking_uri(), figure),
-                tags={NOTE: caption} if caption else None,
+                tags=tags,
             )
             return exp_id
         except Exception:  # another process created it first
@@ -167,6 +185,8 @@ def ensure_experiment(mlflow_client, figure: str, caption: str = "") -> str:
                 raise
     if caption and exp.tags.get(NOTE) != caption:
         with_retry(mlflow_client.set_experiment_tag, exp.experiment_id, NOTE, caption)
+    if not exp.tags.get(kind_tag):
+        with_retry(mlflow_client.set_experiment_tag, exp.experiment_id, kind_tag, kind)
     return exp.experiment_id
 
 
@@ -215,40 +235,96 @@ def git_commit() -> str:
 
 
 def _pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` exists and has not exited (a zombie, a child killed but not
+    yet waited for, counts as exited)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
         return True
-    return True
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except (OSError, IndexError):
+        return True
 
 
-def reap_orphans(mlflow_client, experiment_id: str) -> int:
-    """Mark KILLED the RUNNING runs of this host whose process no longer exists.
+def run_pid(run) -> int:
+    """The process id a job run was started by (0 if unknown)."""
+    try:
+        return int(run.data.tags.get(TAG_PID, "0") or 0)
+    except ValueError:
+        return 0
+
+
+def search_all_runs(mlflow_client, experiment_ids: List[str], filter_string: str) -> List[Any]:
+    """Every run matching ``filter_string`` (all result pages)."""
+    runs: List[Any] = []
+    token = None
+    while True:
+        page = with_retry(mlflow_client.search_runs, experiment_ids, filter_string=filter_string,
+                          max_results=1000, page_token=token)
+        runs.extend(page)
+        token = page.token
+        if not token:
+            return runs
+
+
+def reap_orphans(mlflow_client, experiment_id: str, sweep: Optional[str] = None) -> List[Any]:
+    """Mark KILLED the RUNNING runs of this host whose process no longer exists (only those
+    of ``sweep`` if given); returns them.
 
     Only a SIGKILL (or a crash of the interpreter itself) leaves a run RUNNING; the next job
-    to start cleans it up. Runs of other hosts are left alone: their processes cannot be
-    checked from here.
+    to start cleans it up, and a sweep's parent process does when its workers were killed.
+    Runs of other hosts are left alone: their processes cannot be checked from here.
     """
     host = socket.gethostname()
-    runs = with_retry(
-        mlflow_client.search_runs,
-        [experiment_id],
-        filter_string=f"attributes.status = 'RUNNING' and tags.`{TAG_HOST}` = '{host}'",
-        max_results=1000,
-    )
-    reaped = 0
-    for run in runs:
-        pid = int(run.data.tags.get(TAG_PID, "0") or 0)
+    query = f"attributes.status = 'RUNNING' and tags.`{TAG_HOST}` = '{host}'"
+    if sweep:
+        query += f" and tags.`{TAG_SWEEP}` = '{sweep}'"
+    reaped = []
+    for run in search_all_runs(mlflow_client, [experiment_id], query):
+        pid = run_pid(run)
         if pid and pid != os.getpid() and not _pid_alive(pid):
             with_retry(mlflow_client.set_terminated, run.info.run_id, status="KILLED")
-            reaped += 1
+            reaped.append(run)
     return reaped
+
+
+def finished_hashes(mlflow_client, experiment_id: str) -> set:
+    """The config hashes of the experiment's FINISHED job runs: one query for a whole sweep,
+    whose jobs then skip without opening the store (:mod:`sbrl.progress`)."""
+    runs = search_all_runs(mlflow_client, [experiment_id],
+                           f"attributes.status = 'FINISHED' and tags.`{TAG_KIND}` = 'job'")
+    return {run.data.tags[TAG_CONFIG_HASH] for run in runs if run.data.tags.get(TAG_CONFIG_HASH)}
+
+
+def sweep_runs(mlflow_client, experiment_id: str, sweep: str, status: Optional[str] = None) -> List[Any]:
+    """The job runs a sweep started (with ``status`` if given)."""
+    query = f"tags.`{TAG_SWEEP}` = '{sweep}'"
+    if status:
+        query += f" and attributes.status = '{status}'"
+    return search_all_runs(mlflow_client, [experiment_id], query)
 
 
 class Interrupted(KeyboardInterrupt):
     """Raised in a job on SIGTERM or SIGINT, so that its run ends KILLED."""
+
+
+#: The first SIGINT/SIGTERM a job's handler received in this process (None: none yet).
+_SIGNAL: Dict[str, Optional[int]] = {"received": None}
+
+
+def signal_received() -> Optional[int]:
+    """The signal a job of this process was interrupted by, or None. Set by the handler
+    itself, so it holds whatever exception the interrupt turned into (or if it was lost)."""
+    return _SIGNAL["received"]
+
+
+def clear_signal() -> None:
+    """Forget a received signal (tests that call the handler directly)."""
+    _SIGNAL["received"] = None
 
 
 def interrupted(exc: Optional[BaseException]) -> bool:
@@ -265,7 +341,21 @@ def interrupted(exc: Optional[BaseException]) -> bool:
     return False
 
 
+def _quiet_lost_interrupts(unraisable) -> None:
+    """sys.unraisablehook during a job: an interrupt raised where Python can only print and
+    drop it (a ctypes callback of numba's compiler, a ``__del__``) was recorded by the
+    handler, and stops the job at its next :meth:`JobRun.log_metrics`; its traceback goes to
+    the job's log file, not the terminal."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt) and signal_received() is not None:
+        log.info("an interrupt was dropped in %r; the job stops at its next metrics", unraisable.object,
+                 extra={"console": False})
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 def _raise_interrupted(signum, frame):  # pragma: no cover - exercised through a subprocess
+    if _SIGNAL["received"] is None:
+        _SIGNAL["received"] = int(signum)
     if _DEFERRED["depth"]:
         _DEFERRED["pending"] = signum  # raised when the store call returns
         return
@@ -275,6 +365,10 @@ def _raise_interrupted(signum, frame):  # pragma: no cover - exercised through a
 # --------------------------------------------------------------------------------------
 # One job's run
 # --------------------------------------------------------------------------------------
+#: (run id, label) of the runs this process ended KILLED: the interrupted command names them.
+KILLED_HERE: List[Any] = []
+
+
 class JobRun:
     """The MLflow run of one job, as a context manager.
 
@@ -284,33 +378,43 @@ class JobRun:
     ...         run.log_npz("snapshot", relevance_vectors=rv)
 
     ``skipped`` is True when a FINISHED run with the same config hash exists (then nothing
-    is logged). The run ends FINISHED on a clean exit, KILLED on an interrupt and FAILED on
-    any other exception; the exception propagates.
+    is logged). The run ends FINISHED on a clean exit, KILLED if the job received SIGINT or
+    SIGTERM (whatever exception that became: numba, for one, wraps an interrupt raised while
+    it loads a compiled function in a ``SystemError``) or raised an interrupt, and FAILED on
+    any other exception; the exception propagates. ``status`` holds the outcome afterwards.
+    ``sweep`` (the id of the sweep that runs the job) and ``label`` (its one-line name) are
+    tagged on the run, so that the sweep's parent can find and name its runs.
     """
 
     flush_every = 500
 
-    def __init__(self, cfg: DictConfig, overrides: Iterable[str] = ()):
+    def __init__(self, cfg: DictConfig, overrides: Iterable[str] = (), sweep: Optional[str] = None,
+                 label: Optional[str] = None):
         self.cfg = cfg
         self.overrides = list(overrides)
         self.figure = str(cfg.figure)
         self.arm = str(cfg.arm)
         self.seed = int(cfg.seed)
         self.hash = config_hash(cfg)
-        self.client = client()
+        self.sweep = sweep
+        self.label = label or f"{self.figure} {self.arm} seed={self.seed}"
+        self.client = None  # opened on entry
         self.run_id: Optional[str] = None
         self.skipped = False
+        self.status: Optional[str] = None
         self._buffer: List[Any] = []
         self._previous_handlers: Dict[int, Any] = {}
+        self._previous_unraisable: Optional[Callable[..., Any]] = None
 
     # ----- lifecycle -------------------------------------------------------------------
     def __enter__(self) -> "JobRun":
+        if signal_received() is not None:  # this process was interrupted: start nothing more
+            raise Interrupted(f"signal {signal_received()}")
+        self.client = client()
         exp_id = ensure_experiment(self.client, self.figure, str(self.cfg.get("caption", "")))
         reap_orphans(self.client, exp_id)
         if not self.cfg.get("force", False) and self._finished_before(exp_id):
             self.skipped = True
-            log.info("skip %s %s seed=%d: a FINISHED run with this config exists (force=true re-runs)",
-                     self.figure, self.arm, self.seed)
             return self
         tags = {
             TAG_FIGURE: self.figure,
@@ -322,43 +426,75 @@ class JobRun:
             TAG_GIT: git_commit(),
             TAG_HOST: socket.gethostname(),
             TAG_PID: str(os.getpid()),
+            TAG_JOB: self.label,
             NOTE: f"{self.cfg.get('caption', '')}\n\narm: {self.arm}, seed: {self.seed}, "
                   f"profile: {self.cfg.profile}",
         }
-        run = with_retry(self.client.create_run, exp_id, tags=tags, run_name=f"{self.arm}-seed{self.seed}")
-        self.run_id = run.info.run_id
-        self._log_config()
+        if self.sweep:
+            tags[TAG_SWEEP] = self.sweep
         # SIGTERM (and SIGINT, which a process started in the background inherits as
-        # ignored) interrupt the job so that its run ends KILLED.
+        # ignored) interrupt the job so that its run ends KILLED. Installed before the run
+        # exists, so that no interrupt can leave it RUNNING.
         try:
             self._previous_handlers = {sig: signal.signal(sig, _raise_interrupted)
                                        for sig in (signal.SIGTERM, signal.SIGINT)}
         except ValueError:  # not the main thread: leave signals alone
             self._previous_handlers = {}
+        if self._previous_handlers:
+            self._previous_unraisable, sys.unraisablehook = sys.unraisablehook, _quiet_lost_interrupts
+        try:
+            run = with_retry(self.client.create_run, exp_id, tags=tags, run_name=f"{self.arm}-seed{self.seed}")
+        except BaseException:
+            self._restore_handlers()
+            raise
+        self.run_id = run.info.run_id
+        try:
+            self._log_config()
+        except BaseException as err:  # the run exists: close it like any other outcome
+            self.__exit__(type(err), err, err.__traceback__)
+            raise
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
+        _DEFERRED["depth"] += 1  # a signal arriving now is recorded, not raised mid-close
+        try:
+            if self.run_id is None:
+                return False
+            if signal_received() is not None or interrupted(exc):
+                status = "KILLED"
+            elif exc_type is None:
+                status = "FINISHED"
+            else:
+                status = "FAILED"
+            self.status = status
+            try:
+                self.flush()
+                if status == "FAILED":  # keep the traceback with the run: sweeps can swallow it
+                    import traceback
+
+                    text = "".join(traceback.format_exception(exc_type, exc, tb))
+                    # the job's log file has it; its terminal gets one line (sbrl.progress)
+                    log.error("%s failed:\n%s", self.label, text, extra={"console": False})
+                    self.log_text("error.txt", text)
+            finally:
+                with_retry(self.client.set_terminated, self.run_id, status=status)
+                if status == "KILLED":
+                    KILLED_HERE.append((self.run_id, self.label))
+        finally:
+            _DEFERRED["depth"] -= 1
+            _DEFERRED["pending"] = None  # the interrupt this close may have deferred is the one handled
+            self._restore_handlers()
+        if exc_type is None and signal_received() is not None:
+            # the interrupt was swallowed on its way out, or arrived while the run closed
+            raise Interrupted(f"signal {signal_received()}")
+        return False
+
+    def _restore_handlers(self) -> None:
         for sig, handler in self._previous_handlers.items():
             signal.signal(sig, handler)
-        if self.run_id is None:
-            return False
-        if exc_type is None:
-            status = "FINISHED"
-        elif interrupted(exc):
-            status = "KILLED"
-        else:
-            status = "FAILED"
-        try:
-            self.flush()
-            if status == "FAILED":  # keep the traceback with the run: sweeps can swallow it
-                import traceback
-
-                text = "".join(traceback.format_exception(exc_type, exc, tb))
-                log.error("%s %s seed=%d failed:\n%s", self.figure, self.arm, self.seed, text)
-                self.log_text("error.txt", text)
-        finally:
-            with_retry(self.client.set_terminated, self.run_id, status=status)
-        return False
+        self._previous_handlers = {}
+        if self._previous_unraisable is not None:
+            sys.unraisablehook, self._previous_unraisable = self._previous_unraisable, None
 
     def _finished_before(self, exp_id: str) -> bool:
         runs = with_retry(
@@ -383,9 +519,13 @@ class JobRun:
 
     # ----- logging ---------------------------------------------------------------------
     def log_metrics(self, step: int, metrics: Mapping[str, float]) -> None:
-        """Buffer one value per metric at ``step``; written in batches."""
+        """Buffer one value per metric at ``step``; written in batches. A job whose interrupt
+        was swallowed on its way (an exception raised in a ctypes callback of numba's
+        compiler is printed and dropped) stops here."""
         from mlflow.entities import Metric
 
+        if signal_received() is not None:
+            raise Interrupted(f"signal {signal_received()}")
         now = int(time.time() * 1000)
         for key, value in metrics.items():
             self._buffer.append(Metric(key, float(value), now, int(step)))
@@ -467,12 +607,30 @@ except ImportError:  # pragma: no cover
 
 
 class SweepCallback(Callback):
-    """Creates the figure's experiment (and the SQLite schema) once, before parallel jobs
-    start, so that workers never race to create them."""
+    """The parent process of a sweep (``python -m sbrl -m ...``): before any job starts,
+    creates the figure's experiment (and the SQLite schema) so that workers never race to
+    create them, marks KILLED what killed jobs left RUNNING, and writes the sweep's state for
+    its jobs (:func:`sbrl.progress.start_sweep`: its id, its number of jobs, the config
+    hashes of the figure's FINISHED runs, from one query); at the end, one summary line."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        from sbrl import progress
+
         figure = config.get("figure")
-        if figure:
-            mlflow_client = client()
-            exp_id = ensure_experiment(mlflow_client, str(figure), str(config.get("caption", "")))
-            reap_orphans(mlflow_client, exp_id)
+        if not figure:
+            return
+        progress.forget_sweep(config)  # a former sweep's state in the same directory
+        if not progress.verbose():
+            # parallel jobs' per-job progress bars garble each other and the sweep's status
+            # line (set before anything imports tqdm; joblib workers inherit it)
+            os.environ.setdefault("TQDM_DISABLE", "1")
+        mlflow_client = client()
+        exp_id = ensure_experiment(mlflow_client, str(figure), str(config.get("caption", "")))
+        reap_orphans(mlflow_client, exp_id)
+        finished = () if config.get("force", False) else finished_hashes(mlflow_client, exp_id)
+        progress.start_sweep(config, exp_id, finished)
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from sbrl import progress
+
+        progress.end_sweep()

@@ -7,11 +7,8 @@ from __future__ import annotations
 
 import json
 import os
-import signal
-import socket
 import subprocess
 import sys
-import time
 import urllib.request
 from pathlib import Path
 
@@ -40,31 +37,7 @@ def run_smoke(experiment: str, arm: str, seed: int = 0, *extra: str):
     return cfg, app.run_job(cfg)
 
 
-# --------------------------------------------------------------------------------------
-# Bad input: one line naming the key or value, non-zero exit, no run
-# --------------------------------------------------------------------------------------
-BAD_INPUT = [
-    (["experiment=fig_3_1", "fa.gamma=-1"], "fa.gamma"),
-    (["experiment=fig_3_1", "env=nosuchenv"], "nosuchenv"),
-    (["experiment=fig_3_1", "seed=abc"], "seed"),
-    (["experiment=fig_3_1", "fa.gama=0.1"], "fa.gama"),
-    ([], "experiment"),
-    (["experiment=fig_9_9"], "fig_9_9"),
-    (["experiment=fig_3_1", "profile=huge"], "profile"),
-    (["-m", "experiment=fig_3_1", "seed=0,1", "fa.buffer_size=-3"], "fa.buffer_size"),
-    (["experiment=fig_3_3", "fa.beta_memory=0.5"], "fa.beta_memory"),
-]
-
-
-@pytest.mark.parametrize("args,names", BAD_INPUT, ids=[" ".join(a) or "no-experiment" for a, _ in BAD_INPUT])
-def test_bad_input_is_one_line_error_and_creates_no_run(args, names, tmp_path):
-    uri = store_uri(tmp_path)
-    result = run_cli(args, uri, tmp_path, timeout=120)
-    assert result.returncode != 0
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, result.stderr
-    assert names in lines[0]
-    assert not (tmp_path / "mlflow.db").exists() or job_runs(uri, "fig-3.1") == []
+# Bad input on the command line (one-line errors, no run): tests/test_cli.py.
 
 
 def test_compose_resolves_the_profile_scale():
@@ -134,79 +107,8 @@ def test_jobs_started_together_on_a_fresh_store_all_finish(tmp_path):
 
 
 # --------------------------------------------------------------------------------------
-# Interrupted and killed jobs
+# Failed jobs (interrupted, killed and skipped ones, Ctrl-C on sweeps: tests/test_interrupts.py)
 # --------------------------------------------------------------------------------------
-def _start_long_job(uri, tmp_path, seed):
-    """A fig-3.1 job streaming many samples: long enough to be interrupted mid-run."""
-    env = dict(os.environ, MLFLOW_TRACKING_URI=uri)
-    args = [sys.executable, "-m", "sbrl", "experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm",
-            f"seed={seed}", "data.n_samples=200000", f"hydra.run.dir={tmp_path / f'long-{seed}'}"]
-    return subprocess.Popen(args, env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-
-
-def _wait_for_running(uri, seed, process, timeout=180):
-    """The run id once the job is RUNNING and has logged metrics: its training loop runs
-    (numba compilation, which defers signals, is over)."""
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        assert process.poll() is None, process.stderr.read().decode()[-2000:]
-        for run in job_runs(uri, "fig-3.1"):
-            if run.data.tags.get("sbrl.seed") == str(seed) and run.info.status == "RUNNING" and run.data.metrics:
-                return run.info.run_id
-        time.sleep(0.5)
-    raise AssertionError("the job never started its run")
-
-
-@pytest.mark.parametrize("how", ["SIGTERM", "SIGINT"])
-def test_interrupted_job_ends_killed_and_leaves_other_runs_intact(how, tmp_path, monkeypatch):
-    uri = store_uri(tmp_path)
-    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
-    done = app.run_job(app.compose_job(["experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm", "seed=0"]))
-    before = tracking.client().get_run(done)
-
-    process = _start_long_job(uri, tmp_path, seed=9)
-    run_id = _wait_for_running(uri, 9, process)
-    process.send_signal(getattr(signal, how))
-    assert process.wait(timeout=60) != 0
-    assert tracking.client().get_run(run_id).info.status == "KILLED"
-    after = tracking.client().get_run(done)
-    assert after.info.status == "FINISHED" and after.data.metrics == before.data.metrics
-
-
-def test_sigkilled_job_is_marked_killed_by_the_next_job(tmp_path, monkeypatch):
-    uri = store_uri(tmp_path)
-    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
-    process = _start_long_job(uri, tmp_path, seed=8)
-    run_id = _wait_for_running(uri, 8, process)
-    process.kill()
-    process.wait(timeout=60)
-    assert tracking.client().get_run(run_id).info.status == "RUNNING"  # nobody could close it
-    app.run_job(app.compose_job(["experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm", "seed=0"]))
-    assert tracking.client().get_run(run_id).info.status == "KILLED"
-    statuses = sorted(r.info.status for r in job_runs(uri, "fig-3.1"))
-    assert statuses == ["FINISHED", "KILLED"]
-
-
-def test_an_interrupt_during_a_store_call_is_raised_when_it_returns():
-    """The job's signal handler only records a signal that arrives inside a store call
-    (nested or not); the outermost call's end raises it, so no write is cut in half."""
-    calls = []
-
-    def store_call():
-        tracking._raise_interrupted(signal.SIGTERM, None)  # as if the signal arrived now
-        calls.append("finished")
-        return "result"
-
-    with pytest.raises(tracking.Interrupted, match=f"signal {int(signal.SIGTERM)}"):
-        with tracking.interrupts_deferred():
-            assert tracking.with_retry(store_call) == "result"  # the nested block does not raise
-            calls.append("after the call")
-    assert calls == ["finished", "after the call"]
-    assert tracking.with_retry(lambda: "quiet") == "quiet"  # nothing left pending
-    with pytest.raises(tracking.Interrupted):
-        tracking._raise_interrupted(signal.SIGINT, None)  # outside a store call: at once
-
-
 def test_failing_job_ends_failed(tracking_store, monkeypatch):
     cfg = app.compose_job(["experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm"])
     module = __import__("experiments.fig_3_1", fromlist=["run"])
@@ -249,7 +151,7 @@ def test_report_renders_every_claim(experiment, filled_store, tmp_path, monkeypa
     monkeypatch.setenv("MLFLOW_TRACKING_URI", filled_store)
     module = __import__(f"experiments.{experiment}", fromlist=["CLAIMS"])
     figure = str(app.compose_job([f"experiment={experiment}"]).figure)
-    target = report.render(figure, out_dir=tmp_path)
+    target = report.render(figure, profile="smoke", out_dir=tmp_path)
     for name in ("figure.png", "data.csv", "claims.csv", "README.md"):
         assert (target / name).stat().st_size > 0
     claims = pd.read_csv(target / "claims.csv")
@@ -257,6 +159,11 @@ def test_report_renders_every_claim(experiment, filled_store, tmp_path, monkeypa
     assert set(claims.claim_id) == set(module.CLAIMS)
     assert set(claims.scale) <= {"smoke"}  # (fig-4.9 has no claim of its own)
     assert not pd.read_csv(target / "data.csv").empty
+    readme = (target / "README.md").read_text()
+    assert "Scale: **smoke**" in readme and "Notes on the paper runs" not in readme
+    paper_notes = getattr(module, "PAPER_NOTES", "")
+    assert not paper_notes or paper_notes.strip() not in readme  # hand-written paper notes: paper reports only
+    assert f"`python -m sbrl.report {figure} --profile smoke --out " in readme
     index = (tmp_path / "README.md").read_text()
     assert all(cid in index for cid in module.CLAIMS)
     reports = tracking.client().search_runs(
@@ -269,32 +176,17 @@ def tracking_store_dir(uri: str) -> Path:
     return Path(uri[len("sqlite:///"):]).parent
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_mlflow_server_shows_the_experiment_and_runs(filled_store, tmp_path):
-    port = _free_port()
-    mlflow_bin = Path(sys.executable).parent / "mlflow"
-    server = subprocess.Popen(
-        [str(mlflow_bin), "server", "--backend-store-uri", filled_store, "--host", "127.0.0.1",
-         "--port", str(port), "--workers", "1"],
-        cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    base = f"http://127.0.0.1:{port}/api/2.0/mlflow"
-    try:
-        deadline = time.time() + 90
-        while True:
-            try:
-                with urllib.request.urlopen(f"{base}/experiments/get-by-name?experiment_name=fig-3.1", timeout=5) as r:
-                    experiment = json.load(r)["experiment"]
-                break
-            except OSError:
-                assert server.poll() is None, "mlflow server exited"
-                assert time.time() < deadline, "mlflow server did not answer"
-                time.sleep(1)
+    from test_cluster import KIND_ML, KIND_TAG, mlflow_server
+
+    with mlflow_server(filled_store, tmp_path) as url:
+        base = f"{url}/api/2.0/mlflow"
+        with urllib.request.urlopen(f"{base}/experiments/get-by-name?experiment_name=fig-3.1", timeout=10) as r:
+            experiment = json.load(r)["experiment"]
         assert experiment["name"] == "fig-3.1"
+        # a machine-learning experiment: MLflow 3 UIs that read the tag open its runs table
+        tags = {tag["key"]: tag["value"] for tag in experiment.get("tags", [])}
+        assert tags.get(KIND_TAG) == KIND_ML, tags
         body = json.dumps({"experiment_ids": [experiment["experiment_id"]], "max_results": 100,
                            "filter": "tags.`sbrl.kind` = 'job'"}).encode()
         request = urllib.request.Request(f"{base}/runs/search", data=body,
@@ -305,20 +197,3 @@ def test_mlflow_server_shows_the_experiment_and_runs(filled_store, tmp_path):
         assert all(run["info"]["status"] == "FINISHED" for run in runs)
         names = {run["info"]["run_name"] for run in runs}
         assert "borvm-seed0" in names
-    finally:
-        server.terminate()
-        server.wait(timeout=30)
-
-
-def test_an_interrupt_wrapped_by_an_extension_still_counts_as_an_interrupt():
-    """numba loading a compiled function turns an interrupt into ``SystemError: ... returned
-    a result with an exception set`` whose cause is the interrupt: the run must end KILLED."""
-    try:
-        try:
-            raise tracking.Interrupted("signal 15")
-        except tracking.Interrupted as err:
-            raise SystemError("<function> returned a result with an exception set") from err
-    except SystemError as wrapped:
-        assert tracking.interrupted(wrapped)
-    assert not tracking.interrupted(ValueError("a plain failure"))
-    assert not tracking.interrupted(None)

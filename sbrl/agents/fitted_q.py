@@ -21,11 +21,13 @@ from __future__ import annotations
 
 import logging
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Dict, Optional
 
 import numpy as np
 from sklearn.base import clone
+from sklearn.exceptions import ConvergenceWarning
 
 from sbrl.agents.common import StateActionInputs, Transitions, as_state, greedy_evaluation, make_env
 from sbrl.policies import EpsilonGreedy
@@ -137,12 +139,17 @@ class FittedQAgent:
             X0, y0 = self.inputs.pairs(stored.states, stored.actions), self.bellman_targets(stored)
         t1 = time.perf_counter()
         model = self.fa if self.warm_start else clone(self.fa)
-        if stored is not None:
-            model.fit(X, y, initial_basis=X0, initial_targets=y0)
-            X_all, y_all, pool = np.vstack([X, X0]), np.concatenate([y, y0]), Transitions.concatenate([batch, stored])
-        else:
-            model.fit(X, y)
-            X_all, y_all, pool = X, y, batch
+        # The chapter configs cap each RVM fit at the dissertation's 100 iterations: a fit the
+        # cap stops is expected, and recorded per minibatch ("converged") instead of warned.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            if stored is not None:
+                model.fit(X, y, initial_basis=X0, initial_targets=y0)
+                X_all, y_all = np.vstack([X, X0]), np.concatenate([y, y0])
+                pool = Transitions.concatenate([batch, stored])
+            else:
+                model.fit(X, y)
+                X_all, y_all, pool = X, y, batch
         t2 = time.perf_counter()
         rmse = float(np.sqrt(np.mean((np.asarray(model.predict(X_all)) - y_all) ** 2)))
         accepted = self.filter.accept(rmse)
@@ -157,6 +164,8 @@ class FittedQAgent:
                    "fit_seconds": t2 - t1, "target_mean": float(np.mean(y))}
         if hasattr(model, "relevance_vectors_"):
             metrics["new_rv"] = float(len(model.relevance_vectors_))
+        if hasattr(model, "converged_"):
+            metrics["converged"] = float(model.converged_)  # 0: stopped by max_iter
         if self.target is not None and hasattr(self.target, "weights") and hasattr(self.target, "n_active"):
             metrics["n_rv"] = float(len(self.target))
             metrics["n_active_rv"] = float(self.target.n_active())
@@ -189,9 +198,10 @@ def run_fitted_q(agent: FittedQAgent, n_minibatches: int, start_states: np.ndarr
         metrics["collected_reward"] = float(np.mean(batch.rewards))
         metrics["goals_reached"] = float(np.sum(batch.terminals))
         log_metrics(m, metrics)
-        log.info("minibatch %d/%d: %s %.3f, rmse %.3f%s, eps %.3f, %s RVs", m, n_minibatches, metric,
+        bases = f", {int(metrics['n_rv'])} RVs" if "n_rv" in metrics else ""  # none for the NN
+        log.info("minibatch %d/%d: %s %.3f, rmse %.3f%s, eps %.3f%s", m, n_minibatches, metric,
                  metrics[metric], metrics["train_rmse"], "" if metrics["accepted"] else " (filtered)",
-                 metrics["epsilon"], int(metrics.get("n_rv", -1)))
+                 metrics["epsilon"], bases)
         if progress is not None:
             progress.update(1)
     log_metrics(n_minibatches, agent.timers.as_metrics())

@@ -3,13 +3,27 @@
 For one figure, the report
 
 1. loads the FINISHED job runs of the figure's MLflow experiment for one profile
-   (:func:`load_runs`: ``paper`` when there are paper-scale runs, else ``smoke``),
+   (:func:`load_runs`; ``paper`` unless ``--profile smoke`` is asked for: there is no
+   fallback from one scale to the other),
 2. calls ``report(runs)`` of the figure's experiment module, which returns the figure, the
    tidy data it plots and the checked claims (:class:`Rendered`),
-3. writes ``reports/<figure>/figure.png``, ``data.csv``, ``claims.csv`` and ``README.md``,
+3. writes ``<out>/<figure>/figure.png``, ``data.csv``, ``claims.csv`` and ``README.md``,
    logs the same files to the figure's MLflow experiment as a run tagged
-   ``sbrl.kind=report``, and rewrites ``reports/README.md``, the table of every claim of
-   every figure rendered so far.
+   ``sbrl.kind=report``, and rewrites ``<out>/README.md``, the table of every claim of
+   every figure rendered there at that scale.
+
+Where reports go (:func:`output_dir`):
+
+- ``reports/`` (committed) only ever receives paper-scale reports. A figure with no FINISHED
+  paper runs is not rendered: its committed report stays as it is and the renderer says so
+  in one line (:class:`NoRuns`). ``reports/README.md`` lists paper rows only.
+- Smoke reports go to ``outputs/smoke-reports/`` (the default for ``profile="smoke"``, with
+  its own index). A smoke render into ``reports/``, or into any directory that holds a
+  paper-scale report, is refused (:class:`OutDirRefused`).
+
+Notes: ``Rendered.notes`` are formatted from the runs (or state the protocol without counts)
+and are shown at every scale; ``Rendered.paper_notes`` (:class:`PaperNotes`) are hand-written
+about particular paper runs, which they name, and are rendered only in paper reports.
 
 Plotting never trains: everything a figure shows comes from logged metrics and ``.npz``
 artifacts, so a figure can be redrawn (restyled, or with another band) without a rerun.
@@ -19,9 +33,11 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import os
+import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, Iterable, List, Optional, Sequence
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pandas as pd
@@ -31,7 +47,10 @@ from sbrl import tracking
 
 log = logging.getLogger(__name__)
 
-REPORTS_DIR = REPO_ROOT / "reports"
+REPORTS_DIR = REPO_ROOT / "reports"  # committed; paper-scale reports only
+SMOKE_REPORTS_DIR = REPO_ROOT / "outputs" / "smoke-reports"
+CATALOGUE = REPO_ROOT / "CATALOGUE.md"  # the claims catalogue: figures, parameters, claim ids
+PROFILES = ("paper", "smoke")
 CLAIM_COLUMNS = ["claim_id", "dissertation", "measured", "holds", "scale", "runs", "note"]
 
 
@@ -52,13 +71,35 @@ class Claim:
     note: str = ""
 
 
+@dataclass(frozen=True)
+class PaperNotes:
+    """Hand-written notes on particular paper-scale runs (what was found, why a claim fails).
+
+    Rendered only in a paper report, never at smoke scale, under a line naming the runs they
+    were written for (``runs``) beside the runs actually rendered, so that numbers quoted in
+    ``text`` can be told apart from the data above them. ``commits``: the ``sbrl.git_commit``
+    tags (prefixes) of the runs they describe, when known; if the rendered runs are of other
+    commits, the report says that the notes may be out of date.
+    """
+
+    text: str
+    runs: str
+    commits: Tuple[str, ...] = ()
+
+
 @dataclass
 class Rendered:
     figure: "object"  # a matplotlib Figure
     data: pd.DataFrame
     claims: List[Claim]
-    #: Extra markdown for the figure's README (protocol, choices, why a claim fails).
+    #: Markdown for the figure's README at every scale: numbers formatted from the runs
+    #: (their data and params), protocol and choices stated without hard-coded counts.
     notes: str = ""
+    #: Hand-written notes on the paper runs (rendered only at paper scale).
+    paper_notes: Optional[PaperNotes] = None
+    #: The README's caption; default: the first line of the experiment module's docstring.
+    #: Set it when the caption states counts, from the runs' params.
+    caption: Optional[str] = None
 
 
 # --------------------------------------------------------------------------------------
@@ -102,16 +143,93 @@ class Runs:
         """The arrays of a run's ``<name>.npz`` artifact (loaded without pickle)."""
         return tracking.download_npz(run_id, name)
 
+    def param_values(self, key: str, arm: Optional[str] = None) -> List[str]:
+        """The distinct logged values of config parameter ``key`` (e.g. ``agent.n_minibatches``)
+        over the runs (of ``arm``), sorted; [] if no run logged it."""
+        column = f"params.{key}"
+        frame = self.frame if arm is None else self.of_arm(arm)
+        if column not in frame:
+            return []
+        values = sorted({str(v) for v in frame[column].dropna()}, key=_natural)
+        return [_number_text(v) for v in values]
 
-def load_runs(figure: str, profile: Optional[str] = None) -> Runs:
-    """The figure's FINISHED job runs of ``profile`` (default: paper if any, else smoke)."""
+    def param(self, key: str, arm: Optional[str] = None, default: str = "?") -> str:
+        """The value of ``key`` as text for a README (``"200"``; ``"100/200"`` if the runs differ;
+        ``default`` if not logged)."""
+        values = self.param_values(key, arm)
+        return "/".join(values) if values else default
+
+    def commits(self) -> List[str]:
+        """The distinct ``sbrl.git_commit`` tags of the runs (full hashes, ``-dirty`` kept)."""
+        column = f"tags.{tracking.TAG_GIT}"
+        if column not in self.frame:
+            return []
+        return sorted({str(c) for c in self.frame[column].dropna() if str(c)})
+
+    def provenance(self) -> str:
+        """When and at which commit the runs started: ``started 2026-12-15 at commit ac8211a``."""
+        parts = []
+        if "start_time" in self.frame and self.frame["start_time"].notna().any():
+            start = pd.to_datetime(self.frame["start_time"], utc=True)
+            first, last = start.min().strftime("%Y-%m-%d"), start.max().strftime("%Y-%m-%d")
+            parts.append(f"started {first}" if first == last else f"started {first} to {last}")
+        commits = [_short_commit(c) for c in self.commits()]
+        if commits:
+            parts.append(f"at commit{'s' if len(commits) > 1 else ''} {', '.join(commits)}")
+        return " ".join(parts)
+
+
+def counted(count, noun: str, plural: Optional[str] = None) -> str:
+    """``counted("10", "episode")`` → ``"10 episodes"``, ``counted("1", "episode")`` → ``"1 episode"``."""
+    return f"{count} {noun if str(count) == '1' else (plural or noun + 's')}"
+
+
+def _natural(text: str):
+    try:
+        return (0, float(text), text)
+    except ValueError:
+        return (1, 0.0, text)
+
+
+def _number_text(text: str) -> str:
+    """'200.0' -> '200' (params are logged as text, integers sometimes as floats)."""
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    return str(int(value)) if value.is_integer() and "e" not in text.lower() else text
+
+
+def _short_commit(commit: str) -> str:
+    head, dirty = (commit[:-len("-dirty")], "-dirty") if commit.endswith("-dirty") else (commit, "")
+    return head[:7] + dirty
+
+
+class NoRuns(LookupError):
+    """The figure has no FINISHED job runs of the profile in the store (nothing is rendered)."""
+
+    def __init__(self, figure: str, profile: str, store: str, other_profiles: Dict[str, int]):
+        self.figure, self.profile, self.store, self.other_profiles = figure, profile, store, other_profiles
+        super().__init__(f"{figure}: no FINISHED {profile} runs in {store}")
+
+
+class OutDirRefused(ValueError):
+    """A smoke render aimed at ``reports/`` or at a directory holding paper-scale reports."""
+
+
+def load_runs(figure: str, profile: str = "paper") -> Runs:
+    """The figure's FINISHED job runs of ``profile`` (``paper`` or ``smoke``; never the one
+    for the other). Raises :class:`NoRuns` (a LookupError) if there are none."""
     import mlflow
 
+    if profile not in PROFILES:
+        raise ValueError(f"unknown profile {profile!r} (known: {', '.join(PROFILES)})")
+    store = tracking.tracking_uri()
     client = tracking.client()
     exp = tracking.with_retry(client.get_experiment_by_name, figure)
     if exp is None:
-        raise LookupError(f"no MLflow experiment named {figure!r} at {tracking.tracking_uri()}: run its sweep first")
-    mlflow.set_tracking_uri(tracking.tracking_uri())
+        raise NoRuns(figure, profile, store, {})
+    mlflow.set_tracking_uri(store)
     frame = tracking.with_retry(
         mlflow.search_runs,
         experiment_ids=[exp.experiment_id],
@@ -119,18 +237,17 @@ def load_runs(figure: str, profile: Optional[str] = None) -> Runs:
         max_results=50000,
     )
     if frame.empty:
-        raise LookupError(f"experiment {figure!r} has no FINISHED runs yet: run its sweep first")
+        raise NoRuns(figure, profile, store, {})
     frame = frame.rename(columns={
         f"tags.{tracking.TAG_ARM}": "arm",
         f"tags.{tracking.TAG_SEED}": "seed",
         f"tags.{tracking.TAG_PROFILE}": "profile",
     })
     frame["seed"] = frame["seed"].astype(int)
-    if profile is None:
-        profile = "paper" if (frame["profile"] == "paper").any() else "smoke"
+    counts = frame["profile"].value_counts().to_dict()
     frame = frame[frame["profile"] == profile]
     if frame.empty:
-        raise LookupError(f"experiment {figure!r} has no FINISHED {profile} runs")
+        raise NoRuns(figure, profile, store, {str(k): int(v) for k, v in counts.items()})
     frame = (frame.sort_values("start_time")
              .drop_duplicates(subset=["arm", "seed"], keep="last")
              .sort_values(["arm", "seed"]).reset_index(drop=True))
@@ -202,8 +319,94 @@ def _holds_text(value) -> str:
     return "holds" if bool(value) else "fails"
 
 
-def render(figure: str, profile: Optional[str] = None, out_dir: Path = REPORTS_DIR, log_to_mlflow: bool = True) -> Path:
-    """Render one figure's report from MLflow; returns its directory."""
+def output_dir(profile: str, out_dir: Union[str, Path, None] = None) -> Path:
+    """Where a report of ``profile`` goes: ``out_dir`` if given, else ``reports/`` (paper) or
+    ``outputs/smoke-reports/`` (smoke). Raises :class:`OutDirRefused` for a smoke report aimed
+    at ``reports/`` or at a directory that holds a paper-scale report."""
+    if profile not in PROFILES:
+        raise ValueError(f"unknown profile {profile!r} (known: {', '.join(PROFILES)})")
+    if out_dir is None:
+        return REPORTS_DIR if profile == "paper" else SMOKE_REPORTS_DIR
+    out_dir = Path(out_dir)
+    if profile != "paper":
+        if _same_dir(out_dir, REPORTS_DIR):
+            raise OutDirRefused(f"--profile {profile} cannot write into {_shown(REPORTS_DIR)}/: it holds the "
+                                f"paper-scale reports only; {profile} reports go to {_shown(SMOKE_REPORTS_DIR)}/ "
+                                "(the default) or another --out")
+        held = paper_reports_in(out_dir)
+        if held:
+            raise OutDirRefused(f"--profile {profile} cannot write into {_shown(out_dir)}/: it holds paper-scale "
+                                f"reports ({', '.join(held)}); {profile} reports go to {_shown(SMOKE_REPORTS_DIR)}/ "
+                                "(the default) or another --out")
+    return out_dir
+
+
+def paper_reports_in(out_dir: Path) -> List[str]:
+    """The figures of ``out_dir`` whose report (claims.csv) is at paper scale."""
+    held = []
+    for path in sorted(Path(out_dir).glob("*/claims.csv")):
+        try:
+            scales = set(pd.read_csv(path, usecols=["scale"])["scale"].dropna().astype(str))
+        except (ValueError, pd.errors.EmptyDataError):
+            continue
+        if "paper" in scales:
+            held.append(path.parent.name)
+    return held
+
+
+def _same_dir(a: Path, b: Path) -> bool:
+    return Path(a).resolve() == Path(b).resolve()
+
+
+def _shown(path: Path) -> str:
+    """A path as a reader types it: relative to the working directory or the repo if inside."""
+    path = Path(path).resolve()
+    for base in (Path.cwd().resolve(), REPO_ROOT):
+        try:
+            return str(path.relative_to(base)) or "."
+        except ValueError:
+            continue
+    return str(path)
+
+
+def not_rendered_message(err: NoRuns, out_dir: Union[str, Path, None] = None) -> str:
+    """The one line saying that a figure was not rendered and what became of its report:
+    ``fig-4.3: no FINISHED paper runs in <store>; reports/fig-4.3 left as committed (...)``."""
+    if out_dir is None:
+        out_dir = REPORTS_DIR if err.profile == "paper" else SMOKE_REPORTS_DIR
+    target = Path(out_dir) / err.figure
+    if not target.exists():
+        kept = "not written"
+    elif _same_dir(out_dir, REPORTS_DIR):
+        kept = "left as committed"
+    else:
+        kept = "left unchanged"
+    if err.profile == "paper" and err.other_profiles.get("smoke"):
+        hint = f"render its smoke runs with --profile smoke, into {_shown(SMOKE_REPORTS_DIR)}/"
+    else:
+        hint = f"run its sweep first: make reproduce-{err.figure}" + (
+            "" if err.profile == "paper" else f" PROFILE={err.profile}")
+    return f"{err}; {_shown(target)} {kept} ({hint})"
+
+
+def rerender_command(figure: str, profile: str, out_dir: Path) -> str:
+    """The command that regenerates this report (``python -m sbrl.report fig-4.3``)."""
+    words = ["python", "-m", "sbrl.report", figure]
+    if profile != "paper":
+        words += ["--profile", profile]
+    if not _same_dir(out_dir, output_dir(profile, None)):
+        words += ["--out", _repo_path(out_dir)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] = None,
+           log_to_mlflow: bool = True) -> Path:
+    """Render one figure's report from its FINISHED ``profile`` runs; returns its directory.
+
+    ``out_dir`` defaults to ``reports/`` (paper) or ``outputs/smoke-reports/`` (smoke).
+    Raises :class:`NoRuns` (nothing written: a committed report stays as it is) when the
+    figure has no such runs, :class:`OutDirRefused` for a smoke report aimed at paper reports.
+    """
     import importlib
 
     import matplotlib
@@ -211,6 +414,7 @@ def render(figure: str, profile: Optional[str] = None, out_dir: Path = REPORTS_D
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    out_dir = output_dir(profile, out_dir)
     modules = experiment_modules()
     if figure not in modules:
         raise LookupError(f"unknown figure {figure!r} (known: {', '.join(modules)})")
@@ -228,18 +432,50 @@ def render(figure: str, profile: Optional[str] = None, out_dir: Path = REPORTS_D
     rendered.data.to_csv(target / "data.csv", index=False)
     claims = claims_frame(rendered.claims, runs.profile, len(runs))
     claims.to_csv(target / "claims.csv", index=False)
-    (target / "README.md").write_text(_figure_readme(figure, module, runs, claims, rendered.notes))
-    write_index(out_dir)
+    (target / "README.md").write_text(_figure_readme(figure, module, runs, claims, rendered, target))
+    write_index(out_dir, scale=runs.profile)
     if log_to_mlflow:
         _log_report_run(figure, target, runs)
     log.info("rendered %s (%s, %d runs) to %s", figure, runs.profile, len(runs), target)
     return target
 
 
-def _figure_readme(figure: str, module, runs: Runs, claims: pd.DataFrame, notes: str) -> str:
-    caption = (module.__doc__ or "").strip().splitlines()[0] if module.__doc__ else figure
-    lines = [f"# {figure} — {caption}", "", "![figure](figure.png)", "",
-             f"Scale: **{runs.profile}**, {len(runs)} runs ({', '.join(runs.arms)}).", "",
+def _catalogue_link(directory: Path) -> str:
+    """The link to CATALOGUE.md (in the repo root, beside reports/) from a README in
+    ``directory``: relative inside the repo (``../CATALOGUE.md`` from reports/README.md,
+    ``../../CATALOGUE.md`` from a figure's), the file's path from a directory outside it."""
+    directory = Path(directory).resolve()
+    for root in (Path(REPORTS_DIR).resolve().parent, REPO_ROOT):
+        try:
+            directory.relative_to(root)
+        except ValueError:
+            continue
+        return Path(os.path.relpath(root / CATALOGUE.name, directory)).as_posix()
+    return CATALOGUE.as_posix()
+
+
+def _repo_path(path: Path) -> str:
+    """A path as written in a README: relative to the repo root if inside it, else absolute."""
+    path = Path(path).resolve()
+    try:
+        return path.relative_to(REPO_ROOT).as_posix() or "."
+    except ValueError:
+        return path.as_posix()
+
+
+def _figure_readme(figure: str, module, runs: Runs, claims: pd.DataFrame, rendered: Rendered,
+                   target: Path) -> str:
+    if rendered.caption:
+        caption = rendered.caption.strip()
+    else:
+        caption = (module.__doc__ or "").strip().splitlines()[0] if module.__doc__ else figure
+    provenance = runs.provenance()
+    scale = f"Scale: **{runs.profile}**, {len(runs)} runs ({', '.join(runs.arms)})"
+    scale += f", {provenance}." if provenance else "."
+    if runs.profile != "paper":
+        scale += (f" A {runs.profile} report: tiny counts, the same code path; its verdicts test the harness, "
+                  "not the dissertation (the paper-scale reports are in reports/).")
+    lines = [f"# {figure} — {caption}", "", "![figure](figure.png)", "", scale, "",
              "| claim | dissertation | measured | verdict |", "|---|---|---|---|"]
     for row in claims.itertuples(index=False):
         lines.append(f"| {row.claim_id} | {_cell(row.dissertation)} | {_cell(row.measured)} | {_holds_text(row.holds)} |")
@@ -247,27 +483,66 @@ def _figure_readme(figure: str, module, runs: Runs, claims: pd.DataFrame, notes:
     if notes_by_claim:
         lines += ["", "## Notes on the claims", ""]
         lines += [f"- **{cid}**: {note}" for cid, note in notes_by_claim]
-    if notes:
-        lines += ["", notes.strip()]
-    lines += ["", "Data: [data.csv](data.csv) (what the figure plots), [claims.csv](claims.csv).",
-              f"Re-render: `python -m sbrl.report {figure}`.", ""]
+    if rendered.notes:
+        lines += ["", rendered.notes.strip()]
+    if rendered.paper_notes is not None and runs.profile == "paper":
+        lines += ["", "## Notes on the paper runs", "", _paper_notes_origin(rendered.paper_notes, runs), "",
+                  rendered.paper_notes.text.strip()]
+    lines += ["", "Data: [data.csv](data.csv) (what the figure plots), [claims.csv](claims.csv). "
+              f"Claim definitions: [CATALOGUE.md]({_catalogue_link(target)}).",
+              f"Re-render: `{rerender_command(figure, runs.profile, target.parent)}`.", ""]
     return "\n".join(lines)
 
 
-def write_index(out_dir: Path = REPORTS_DIR) -> Path:
-    """``reports/README.md``: every claim of every rendered figure in one table."""
-    out_dir = Path(out_dir)
+def _paper_notes_origin(notes: PaperNotes, runs: Runs) -> str:
+    """The line above hand-written notes: which runs they describe, and whether those are the
+    runs rendered above."""
+    rendered = f"{len(runs)} {runs.profile} runs" + (f", {runs.provenance()}" if runs.provenance() else "")
+    commits = runs.commits()
+    if notes.commits and commits and all(any(c.startswith(n) for n in notes.commits) for c in commits):
+        return f"*Written by hand for the runs rendered above: {notes.runs}.*"
+    if notes.commits and commits:
+        return (f"*Written by hand for {notes.runs}. The runs rendered above are others ({rendered}): "
+                "where a number below differs from the data above, the data are current and these notes "
+                "are out of date.*")
+    return (f"*Written by hand for {notes.runs}; their numbers are those runs'. Rendered above: {rendered} "
+            "(where a number below differs from the data above, the data are current).*")
+
+
+def write_index(out_dir: Union[str, Path, None] = None, scale: Optional[str] = None) -> Path:
+    """``<out_dir>/README.md`` (default ``reports/README.md``): every claim of every figure
+    rendered there, at one scale.
+
+    ``scale`` defaults to ``paper`` for ``reports/`` or a directory holding a paper report,
+    else ``smoke``; rows of another scale (a stray smoke claims.csv) are left out.
+    """
+    out_dir = Path(REPORTS_DIR if out_dir is None else out_dir)
+    if scale is None:
+        scale = "paper" if _same_dir(out_dir, REPORTS_DIR) or paper_reports_in(out_dir) else "smoke"
+    if scale != "paper" and _same_dir(out_dir, REPORTS_DIR):
+        raise OutDirRefused(f"{_shown(REPORTS_DIR)}/README.md lists paper-scale reports only")
     frames = []
     for path in sorted(out_dir.glob("*/claims.csv"), key=lambda p: _figure_sort_key(p.parent.name)):
         frame = pd.read_csv(path)
+        frame = frame[frame["scale"].astype(str) == scale]
         frame.insert(0, "figure", path.parent.name)
         frames.append(frame)
-    lines = ["# Reproduction reports", "",
-             "Every claim of every figure rendered so far, checked against our runs "
-             "(claim ids C-<figure>-<name>, defined in experiments/<figure>.py). Each figure's folder has its figure, "
-             "the data it plots and notes on the claims. Regenerate with `make report`.", "",
-             "| figure | claim | dissertation | measured | verdict | scale | runs |",
-             "|---|---|---|---|---|---|---|"]
+    catalogue = f"[CATALOGUE.md]({_catalogue_link(out_dir)})"
+    if scale == "paper":
+        lines = ["# Reproduction reports", "",
+                 "Every claim of every figure rendered so far, checked against our paper-scale runs (claim ids "
+                 f"C-<figure>-<name>; the figures, their parameters and each claim's definition are in {catalogue}). "
+                 "Each figure's folder has its figure, the data it plots and notes on the claims. Regenerate with "
+                 "`make report`: a figure is re-rendered from its paper-scale runs only, and one without any keeps "
+                 "its report as committed.", ""]
+    else:
+        lines = [f"# Reproduction reports at {scale} scale", "",
+                 f"Every claim of every figure rendered here from {scale} runs (tiny counts, the same code path): "
+                 "these verdicts test the harness, not the dissertation; the paper-scale reports are in reports/. "
+                 f"Claim ids C-<figure>-<name>, defined in {catalogue}. "
+                 f"Regenerate with `make report PROFILE={scale}`.", ""]
+    lines += ["| figure | claim | dissertation | measured | verdict | scale | runs |",
+              "|---|---|---|---|---|---|---|"]
     for frame in frames:
         for row in frame.itertuples(index=False):
             holds = None if pd.isna(row.holds) else row.holds

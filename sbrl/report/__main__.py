@@ -1,5 +1,9 @@
-"""``python -m sbrl.report FIGURE [FIGURE ...] [--profile paper|smoke]``; ``--all`` renders
-every figure that has runs. Reads MLflow only; see :mod:`sbrl.report`."""
+"""``python -m sbrl.report FIGURE [FIGURE ...] [--profile paper|smoke] [--out DIR]``; ``--all``
+renders every figure. Reads MLflow only; see :mod:`sbrl.report`.
+
+Paper reports (the default) go to reports/; a figure with no FINISHED paper runs is not
+rendered and its committed report stays as it is (one line says so). Smoke reports go to
+outputs/smoke-reports/ and are refused in reports/."""
 
 from __future__ import annotations
 
@@ -7,16 +11,27 @@ import argparse
 import logging
 import sys
 
-from sbrl.report import REPORTS_DIR, experiment_modules, render
+from sbrl.report import (
+    PROFILES,
+    NoRuns,
+    OutDirRefused,
+    experiment_modules,
+    not_rendered_message,
+    output_dir,
+    render,
+)
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sbrl.report", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m sbrl.report", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("figures", nargs="*", help="figure ids, e.g. fig-3.1 table-4.1")
-    parser.add_argument("--all", action="store_true", help="every figure with runs in MLflow")
-    parser.add_argument("--profile", choices=["paper", "smoke"], default=None,
-                        help="which runs to use (default: paper if there are any, else smoke)")
-    parser.add_argument("--out", default=str(REPORTS_DIR), help="output directory (default: reports/)")
+    parser.add_argument("--all", action="store_true", help="every figure (those without runs are skipped)")
+    parser.add_argument("--profile", choices=PROFILES, default="paper",
+                        help="which runs to render (default: paper; there is no fallback to smoke)")
+    parser.add_argument("--out", default=None,
+                        help="output directory (default: reports/ for paper, outputs/smoke-reports/ for smoke; "
+                             "a smoke report is never written into reports/)")
     parser.add_argument("--no-mlflow", action="store_true", help="do not log the report as an MLflow run")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="[%(name)s][%(levelname)s] %(message)s")
@@ -26,14 +41,23 @@ def main(argv=None) -> int:
     figures = list(args.figures) or (list(experiment_modules()) if args.all else [])
     if not figures:
         parser.error("name a figure (e.g. fig-3.1) or pass --all")
+    try:
+        out_dir = output_dir(args.profile, args.out)
+    except OutDirRefused as err:
+        print(f"sbrl.report: error: {err}", file=sys.stderr)
+        return 2
     failed = 0
     for figure in figures:
         try:
-            render(figure, profile=args.profile, out_dir=args.out, log_to_mlflow=not args.no_mlflow)
+            render(figure, profile=args.profile, out_dir=out_dir, log_to_mlflow=not args.no_mlflow)
+        except NoRuns as err:
+            # no paper runs: the committed paper report is the right one, not an error; a
+            # named figure without the smoke runs asked for is
+            print(f"sbrl.report: {not_rendered_message(err, out_dir)}", file=sys.stderr)
+            failed += 0 if (args.all or args.profile == "paper") else 1
         except LookupError as err:
-            # --all skips figures that were never run; a named figure must render
-            print(f"sbrl.report: {'skip' if args.all else 'error'}: {err}", file=sys.stderr)
-            failed += 0 if args.all else 1
+            print(f"sbrl.report: error: {err}", file=sys.stderr)
+            failed += 1
     return 1 if failed else 0
 
 
