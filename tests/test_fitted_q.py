@@ -136,3 +136,32 @@ def test_target_expansion_round_trips_through_npz(tmp_path):
     empty = KernelExpansion(0.1, BOUNDS)
     empty.save_npz(tmp_path / "e.npz")
     assert len(load_npz(tmp_path / "e.npz")) == 0
+
+
+
+def _logged_run(agent, n_minibatches):
+    from sbrl.agents.fitted_q import run_fitted_q
+
+    logged = {}
+    run_fitted_q(agent, n_minibatches, np.array([[-0.5, 0.0]]), 50,
+                 lambda step, metrics: logged.setdefault(step, {}).update(metrics), "steps")
+    return logged
+
+
+def test_the_run_records_the_filter_and_the_transfer():
+    """Per minibatch: how many transferred RVs the new fit kept as RVs (they are rows len(X)..
+    of its training data); per run: the filter's acceptance rate and the last minibatch it
+    accepted (after which the policy is frozen)."""
+    logged = _logged_run(_agent(), 3)  # τ = 10: every fit accepted
+    assert [logged[m]["accepted"] for m in (1, 2, 3)] == [1.0, 1.0, 1.0]
+    assert logged[3]["accept_rate"] == 1.0 and logged[3]["last_accepted"] == 3.0
+    assert "transferred" not in logged[1]  # nothing stored before the first fit
+    for m in (2, 3):
+        assert logged[m]["transferred"] > 0
+        assert 0 <= logged[m]["transferred_kept"] <= min(logged[m]["transferred"], logged[m]["new_rv"])
+
+    agent = _agent()
+    agent.filter = RMSEFilter(1e-9)  # rejects every fit: nothing accepted, nothing transferred
+    logged = _logged_run(agent, 2)
+    assert logged[2]["accept_rate"] == 0.0 and logged[2]["last_accepted"] == 0.0
+    assert "transferred" not in logged[2]

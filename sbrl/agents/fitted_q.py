@@ -166,6 +166,10 @@ class FittedQAgent:
             metrics["new_rv"] = float(len(model.relevance_vectors_))
         if hasattr(model, "converged_"):
             metrics["converged"] = float(model.converged_)  # 0: stopped by max_iter
+        if stored is not None and hasattr(model, "relevance_indices_"):
+            # the transferred RVs (rows len(X).. of the fit) that stay RVs of the new fit
+            metrics["transferred"] = float(len(X0))
+            metrics["transferred_kept"] = float(np.sum(np.asarray(model.relevance_indices_) >= len(X)))
         if self.target is not None and hasattr(self.target, "weights") and hasattr(self.target, "n_active"):
             metrics["n_rv"] = float(len(self.target))
             metrics["n_active_rv"] = float(self.target.n_active())
@@ -189,6 +193,7 @@ def run_fitted_q(agent: FittedQAgent, n_minibatches: int, start_states: np.ndarr
     (step = minibatch index; step 0 is the untrained agent)."""
     first = agent.evaluate(start_states, max_steps)
     log_metrics(0, {metric: float(np.mean(first[_key(metric)]))})
+    accepted = []
     for m in range(1, n_minibatches + 1):
         batch = agent.collect()
         metrics = agent.train(batch)
@@ -198,13 +203,18 @@ def run_fitted_q(agent: FittedQAgent, n_minibatches: int, start_states: np.ndarr
         metrics["collected_reward"] = float(np.mean(batch.rewards))
         metrics["goals_reached"] = float(np.sum(batch.terminals))
         log_metrics(m, metrics)
+        accepted.append(bool(metrics["accepted"]))
         bases = f", {int(metrics['n_rv'])} RVs" if "n_rv" in metrics else ""  # none for the NN
         log.info("minibatch %d/%d: %s %.3f, rmse %.3f%s, eps %.3f%s", m, n_minibatches, metric,
                  metrics[metric], metrics["train_rmse"], "" if metrics["accepted"] else " (filtered)",
                  metrics["epsilon"], bases)
         if progress is not None:
             progress.update(1)
-    log_metrics(n_minibatches, agent.timers.as_metrics())
+    # the filter's record: the share of minibatches whose fit it accepted, and the last one
+    # it accepted (0: none) — after it every fit was rejected and the policy stayed frozen
+    last = max((i + 1 for i, ok in enumerate(accepted) if ok), default=0)
+    summary = {"accept_rate": float(np.mean(accepted)) if accepted else 0.0, "last_accepted": float(last)}
+    log_metrics(n_minibatches, {**agent.timers.as_metrics(), **summary})
 
 
 def _key(metric: str) -> str:
