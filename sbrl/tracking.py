@@ -220,13 +220,15 @@ def flatten(data: Mapping[str, Any], prefix: str = "") -> Dict[str, str]:
 
 
 def git_commit() -> str:
-    """The repository's HEAD commit, ``-dirty`` if the work tree has uncommitted changes."""
+    """The repository's HEAD commit, ``-dirty`` if the work tree has uncommitted changes outside
+    ``reports/``."""
     try:
         sha = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=10
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
+            # reports/ is output (rendered by `make reproduce-…` between figures), not code
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)reports"],
             cwd=REPO_ROOT, capture_output=True, text=True, timeout=10,
         ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
