@@ -197,3 +197,25 @@ def test_mlflow_server_shows_the_experiment_and_runs(filled_store, tmp_path):
         assert all(run["info"]["status"] == "FINISHED" for run in runs)
         names = {run["info"]["run_name"] for run in runs}
         assert "borvm-seed0" in names
+
+
+def test_the_runs_commit_is_dirty_for_code_changes_not_for_rendered_reports(tmp_path, monkeypatch):
+    """`make reproduce-…` renders reports/ between figures; the next figure's runs must still
+    name a clean commit, while an edit of the code marks them -dirty."""
+    def git(*args):
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                       capture_output=True)
+
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "code.py").write_text("x = 1\n")
+    (tmp_path / "reports" / "README.md").write_text("old\n")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "start")
+    monkeypatch.setattr(tracking, "REPO_ROOT", tmp_path)
+    clean = tracking.git_commit()
+    assert len(clean) == 40 and not clean.endswith("-dirty")
+    (tmp_path / "reports" / "README.md").write_text("re-rendered\n")
+    assert tracking.git_commit() == clean
+    (tmp_path / "code.py").write_text("x = 2\n")
+    assert tracking.git_commit() == clean + "-dirty"
