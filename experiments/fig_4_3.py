@@ -8,6 +8,7 @@ bootstrap band. "At the end" and "late phase" mean the last 10 and the last 50 m
 
 from __future__ import annotations
 
+import numpy as np
 
 from experiments._rl import run_minibatch_job
 
@@ -52,10 +53,27 @@ def minibatch_xlabel(runs) -> str:
     return f"minibatch ({runs.param('agent.samples_per_minibatch')} samples each)"
 
 
-def protocol_notes(runs, curves, bases, arms) -> str:
-    """The counts of these runs (from their params) and the bases the kernel arms end with
-    (``bases``: arm → (steps, runs × steps) of ``n_rv``): the data-derived notes of the
-    minibatch figures (fig-4.3, fig-4.6)."""
+def filter_notes(accepted, frozen_after: int = 10) -> str:
+    """RVM-RL's RMSE filter in these runs, from ``accepted`` ((minibatches, runs × minibatches)
+    of the per-minibatch 0/1 ``accepted`` metric): the share of fits it accepted, the last
+    minibatch it accepted in each run, and the runs it froze (every fit of at least the last
+    ``frozen_after`` minibatches rejected, so the policy stopped changing)."""
+    steps, values = accepted
+    n = int(steps[-1])
+    rate = values.mean(axis=1)
+    last = np.array([int(steps[np.flatnonzero(row > 0.5)[-1]]) if (row > 0.5).any() else 0 for row in values])
+    frozen = int(np.sum(last <= n - frozen_after))
+    return (f"- RVM-RL's RMSE filter accepted {100 * rate.mean():.0f}% of the fits (runs {100 * rate.min():.0f}–"
+            f"{100 * rate.max():.0f}%); the last accepted minibatch per run: {', '.join(map(str, last))} (of {n}); "
+            f"{frozen} of {len(last)} runs rejected every fit of at least their last {frozen_after} minibatches "
+            f"(their policy frozen).")
+
+
+def protocol_notes(runs, curves, bases, arms, accepted=None) -> str:
+    """The counts of these runs (from their params), the bases the kernel arms end with
+    (``bases``: arm → (steps, runs × steps) of ``n_rv``) and RVM-RL's filter record
+    (``accepted``, see :func:`filter_notes`): the data-derived notes of the minibatch
+    figures (fig-4.3, fig-4.6)."""
     from sbrl.report import counted
 
     seeds = sorted({int(n) for n in runs.frame.groupby("arm").size()})
@@ -70,6 +88,8 @@ def protocol_notes(runs, curves, bases, arms) -> str:
     if ends:
         rows.append(f"- Bases at the end of the run (RVs of the target FA, GPTD's dictionary; mean over runs): "
                     f"{'; '.join(ends)}. The dissertation's RVM-RL keeps 11.5 RVs on average (Table 4.1).")
+    if accepted is not None:
+        rows.append(filter_notes(accepted))
     return "\n".join(rows)
 
 
@@ -78,7 +98,7 @@ def report(runs):
 
     from sbrl.report import PaperNotes, Rendered, curves_by_arm, plot_band
 
-    history = runs.metric_history(["steps", "n_rv"])
+    history = runs.metric_history(["steps", "n_rv", "accepted"])
     curves = curves_by_arm(history, "steps")
     fig, (ax, ax_rv) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [2, 1]})
     for arm in ("rvm", "nn", "gptd"):
@@ -104,7 +124,7 @@ def report(runs):
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
     return Rendered(figure=fig, data=data, claims=_claims(stats, end, late),
                     notes=protocol_notes(runs, curves, {a: rv_curves[a] for a in ("rvm", "gptd") if a in rv_curves},
-                                         ("rvm", "nn", "gptd")),
+                                         ("rvm", "nn", "gptd"), curves_by_arm(history, "accepted").get("rvm")),
                     paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
 
 

@@ -48,7 +48,7 @@ def report(runs):
 
     from sbrl.report import Claim, PaperNotes, Rendered, curves_by_arm, plot_band
 
-    history = runs.metric_history(["mean_reward", "n_rv"])
+    history = runs.metric_history(["mean_reward", "n_rv", "accepted"])
     curves = curves_by_arm(history, "mean_reward")
     fig, ax = plt.subplots(figsize=(10, 4.8))
     for arm in ("rvm", "nn", "gptd"):
@@ -64,7 +64,7 @@ def report(runs):
     fig.tight_layout()
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
     bases = {a: c for a, c in curves_by_arm(history, "n_rv").items() if a in ("rvm", "gptd")}
-    notes = protocol_notes(runs, curves, bases, ("rvm", "nn", "gptd"))
+    notes = protocol_notes(runs, curves, bases, ("rvm", "nn", "gptd"), curves_by_arm(history, "accepted").get("rvm"))
     paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS)
 
     if not all(a in curves for a in LABELS):

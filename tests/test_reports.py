@@ -205,3 +205,21 @@ def test_paper_notes_say_whether_they_describe_the_rendered_runs():
     unknown = report.PaperNotes("text", runs="the runs of report commit 5f41f06")
     line = report._paper_notes_origin(unknown, runs)
     assert "5f41f06" in line and "2 paper runs, started 2026-12-15 to 2026-12-16 at commit ac8211a" in line
+
+
+def test_filter_notes_count_the_frozen_runs():
+    """RVM-RL's filter record from the 0/1 `accepted` metric: acceptance share, the last
+    accepted minibatch per run, and the runs frozen for at least their last 10 minibatches."""
+    import numpy as np
+
+    from experiments.fig_4_3 import filter_notes
+
+    steps = np.arange(1, 31)
+    runs = np.ones((3, 30))
+    runs[1, 15:] = 0.0  # last accepted: 15, frozen for 15 minibatches
+    runs[2, :] = 0.0  # never accepted
+    runs[0, 25:] = 0.0  # last accepted 25: rejected only the last 5
+    text = filter_notes((steps, runs))
+    assert f"accepted {100 * runs.mean():.0f}% of the fits (runs 0–83%)" in text
+    assert "per run: 25, 15, 0 (of 30)" in text
+    assert "2 of 3 runs rejected every fit of at least their last 10 minibatches" in text
