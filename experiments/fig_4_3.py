@@ -62,10 +62,11 @@ def filter_notes(accepted, frozen_after: int = 10) -> str:
     n = int(steps[-1])
     rate = values.mean(axis=1)
     last = np.array([int(steps[np.flatnonzero(row > 0.5)[-1]]) if (row > 0.5).any() else 0 for row in values])
-    frozen = int(np.sum(last <= n - frozen_after))
+    window = min(frozen_after, max(1, n // 2))  # short (smoke) runs: half of them
+    frozen = int(np.sum(last <= n - window))
     return (f"- RVM-RL's RMSE filter accepted {100 * rate.mean():.0f}% of the fits (runs {100 * rate.min():.0f}–"
             f"{100 * rate.max():.0f}%); the last accepted minibatch per run: {', '.join(map(str, last))} (of {n}); "
-            f"{frozen} of {len(last)} runs rejected every fit of at least their last {frozen_after} minibatches "
+            f"{frozen} of {len(last)} runs rejected every fit of their final {window} minibatches or more "
             f"(their policy frozen).")
 
 

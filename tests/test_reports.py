@@ -222,4 +222,4 @@ def test_filter_notes_count_the_frozen_runs():
     text = filter_notes((steps, runs))
     assert f"accepted {100 * runs.mean():.0f}% of the fits (runs 0–83%)" in text
     assert "per run: 25, 15, 0 (of 30)" in text
-    assert "2 of 3 runs rejected every fit of at least their last 10 minibatches" in text
+    assert "2 of 3 runs rejected every fit of their final 10 minibatches or more" in text
