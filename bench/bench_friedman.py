@@ -273,6 +273,13 @@ def sbrl_design(m, X):
     return Phi, alpha, w, has_bias
 
 
+def scored_fit(m, Phi, alpha, y, Xt, ft, n_basis: int, seconds: float, extra) -> Fit:
+    """A fitted RVM's test MSE against the noise-free ``ft`` and its log evidence on its own
+    in-model design ``Phi`` (raw kernel units), with what else the table reports."""
+    return Fit(mse=float(np.mean((m.predict(Xt) - ft) ** 2)), n_basis=n_basis, seconds=seconds,
+               evidence=log_evidence(Phi, y, alpha, m.beta_), extra=extra)
+
+
 def fit_sbrl(X, y, Xt, ft, gamma) -> Fit:
     t0 = time.perf_counter()
     m = RVM(gamma=gamma, bias=True).fit(X, y)
@@ -281,13 +288,7 @@ def fit_sbrl(X, y, Xt, ft, gamma) -> Fit:
     recon = float(np.max(np.abs(Phi @ w - m.predict(X)))) / max(float(np.std(y)), 1e-300)
     extra = sbrl_attributes(m)
     extra.update(own_L=float(m.log_marginal_likelihood_), recon=recon, beta=float(m.beta_))
-    return Fit(
-        mse=float(np.mean((m.predict(Xt) - ft) ** 2)),
-        n_basis=len(m.relevance_vectors_) + int(has_bias),
-        seconds=dt,
-        evidence=log_evidence(Phi, y, alpha, m.beta_),
-        extra=extra,
-    )
+    return scored_fit(m, Phi, alpha, y, Xt, ft, len(m.relevance_vectors_) + int(has_bias), dt, extra)
 
 
 def emrvr_design(m, X, gamma):
@@ -323,13 +324,7 @@ def fit_emrvr(X, y, Xt, ft, gamma) -> Fit:
     mu = m.beta_ * np.linalg.solve(H, Phi.T @ y)
     checks["mu_fit_diff"] = float(np.max(np.abs(Phi @ mu - Phi @ w))) / scale_y
     checks.update(beta=float(m.beta_), tol=float(m.tol), max_iter=int(m.max_iter))
-    return Fit(
-        mse=float(np.mean((m.predict(Xt) - ft) ** 2)),
-        n_basis=len(m.relevance_) + int(bias),
-        seconds=dt,
-        evidence=log_evidence(Phi, y, alpha, m.beta_),
-        extra=checks,
-    )
+    return scored_fit(m, Phi, alpha, y, Xt, ft, len(m.relevance_) + int(bias), dt, checks)
 
 
 def svr_grid(y) -> Dict[str, np.ndarray]:

@@ -25,7 +25,7 @@ import re
 import sys
 import textwrap
 from pathlib import Path
-from typing import Dict, Iterable, Iterator, List, Optional, Sequence
+from typing import Dict, Iterable, List, Optional, Sequence
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
@@ -33,6 +33,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from sbrl import REPO_ROOT
 from sbrl.config import ConfigValueError, register_configs, validate
+from sbrl.tracking import causes
 
 CONF_DIR = REPO_ROOT / "conf"
 log = logging.getLogger("sbrl")
@@ -123,15 +124,6 @@ _HYDRA_NOISE = ("Set the environment variable", "To append to your config", "obj
                 "Config search path", "provider=")
 
 
-def _causes(err: Optional[BaseException]) -> Iterator[BaseException]:
-    """``err`` and the exceptions it was raised from (or while handling), outermost first."""
-    seen = set()
-    while err is not None and id(err) not in seen:
-        seen.add(id(err))
-        yield err
-        err = err.__cause__ or err.__context__
-
-
 #: How OmegaConf names a type it could not convert a value to, and how sbrl says it.
 _EXPECTED_TYPES = {"Integer": "an integer", "Float": "a number", "bool": "true or false"}
 
@@ -141,7 +133,7 @@ def _wrong_type(err: BaseException) -> Optional[str]:
     key's type (its ValidationError carries the key and the value); None for other errors."""
     from omegaconf.errors import ValidationError
 
-    for cause in _causes(err):
+    for cause in causes(err):
         if isinstance(cause, ValidationError) and cause.full_key:
             message = str(cause.msg).splitlines()[0]
             converted = re.search(r"converted to (\w+)|not a valid (bool)", message)
@@ -162,7 +154,7 @@ def one_line(err: BaseException) -> str:
     if wrong_type:
         return wrong_type
     parts: List[str] = []
-    for cause in _causes(err):
+    for cause in causes(err):
         text = str(cause)
         options = re.search(r"Available options in '([^']+)':(.*?)(Config search path|$)", text, re.S)
         if options:

@@ -371,16 +371,14 @@ _PARENT: Dict[str, Any] = {}
 def count_jobs(config) -> Optional[int]:
     """The number of jobs Hydra's basic sweeper makes of the command line and the
     experiment's ``hydra.sweeper.params`` (None for another sweeper)."""
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from sbrl.app import _expand
 
     sweeper = config.hydra.sweeper
     if not str(sweeper.get("_target_", "")).endswith("BasicSweeper"):
         return None
     try:
         params = [f"{k}={v}" for k, v in (sweeper.get("params") or {}).items()]
-        parsed = OverridesParser.create().parse_overrides(params + list(config.hydra.overrides.task))
-        return sum(len(batch) for batch in BasicSweeper.split_arguments(parsed, None))
+        return len(_expand(params + list(config.hydra.overrides.task)))
     except Exception:  # the sweeper itself reports a bad sweep
         return None
 

@@ -34,7 +34,7 @@ import tempfile
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, TypeVar
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Mapping, Optional, TypeVar
 from urllib.parse import urlparse
 
 import numpy as np
@@ -329,18 +329,21 @@ def clear_signal() -> None:
     _SIGNAL["received"] = None
 
 
+def causes(exc: Optional[BaseException]) -> Iterator[BaseException]:
+    """``exc`` and the exceptions it was raised from (or while handling), outermost first."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        yield exc
+        exc = exc.__cause__ or exc.__context__
+
+
 def interrupted(exc: Optional[BaseException]) -> bool:
     """Whether ``exc`` is an interrupt, or was caused by one: an interrupt raised while a C
     extension runs Python code (numba loading a compiled function, say) can reach the job
     wrapped in another exception, e.g. ``SystemError: ... returned a result with an
     exception set``, whose cause is the interrupt."""
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
+    return any(isinstance(cause, KeyboardInterrupt) for cause in causes(exc))
 
 
 def _quiet_lost_interrupts(unraisable) -> None:

@@ -116,8 +116,10 @@ def test_reproduced_sections_name_a_make_target_and_link_their_report():
         assert report in LINK.findall(body), f"{figure}: its section does not link {report}"
 
 
-@pytest.mark.parametrize("forbidden", ["../shared", "/work/", "REPRODUCTION.md", "shared/dissertation"])
+@pytest.mark.parametrize("forbidden", ["../", "/work/", "REPRODUCTION.md"])
 def test_no_pointer_outside_the_repo(forbidden):
+    """No relative path that leaves the repo, no absolute path of this machine, no file of
+    the project's private specification: a user of the repo has none of them."""
     assert forbidden not in CATALOGUE.read_text(encoding="utf-8")
 
 

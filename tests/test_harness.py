@@ -130,18 +130,23 @@ def test_failing_job_ends_failed(tracking_store, monkeypatch):
 # --------------------------------------------------------------------------------------
 # Reports and the MLflow UI
 # --------------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def filled_store(tmp_path_factory):
-    """A store with a tiny sweep (every arm, 2 seeds) of every experiment."""
-    directory = tmp_path_factory.mktemp("store")
+def smoke_store(directory: Path, experiments) -> str:
+    """A store in ``directory`` with a tiny sweep (every arm, seeds 0 and 1) of each of the
+    ``experiments``; returns its URI."""
     uri = store_uri(directory)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("MLFLOW_TRACKING_URI", uri)
-        for experiment in EXPERIMENTS:
+        for experiment in experiments:
             for arm in arms_of(experiment):
                 for seed in (0, 1):
                     run_smoke(experiment, arm, seed)
     return uri
+
+
+@pytest.fixture(scope="module")
+def filled_store(tmp_path_factory):
+    """A store with a tiny sweep (every arm, 2 seeds) of every experiment."""
+    return smoke_store(tmp_path_factory.mktemp("store"), EXPERIMENTS)
 
 
 @pytest.mark.parametrize("experiment", EXPERIMENTS)

@@ -21,7 +21,7 @@ import pytest
 from conftest import REPO, store_uri
 from sbrl import app, report, tracking
 from sbrl.report.__main__ import main
-from test_harness import arms_of, run_smoke
+from test_harness import smoke_store as fill_smoke_store
 
 FIGURE, EXPERIMENT = "fig-4.3", "fig_4_3"
 
@@ -29,14 +29,7 @@ FIGURE, EXPERIMENT = "fig-4.3", "fig_4_3"
 @pytest.fixture(scope="module")
 def smoke_store(tmp_path_factory):
     """A store with the smoke runs (every arm, 2 seeds) of fig-4.3 only."""
-    directory = tmp_path_factory.mktemp("smoke-store")
-    uri = store_uri(directory)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("MLFLOW_TRACKING_URI", uri)
-        for arm in arms_of(EXPERIMENT):
-            for seed in (0, 1):
-                run_smoke(EXPERIMENT, arm, seed)
-    return uri
+    return fill_smoke_store(tmp_path_factory.mktemp("smoke-store"), [EXPERIMENT])
 
 
 @pytest.fixture
