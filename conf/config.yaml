@@ -3,7 +3,9 @@
 #   python -m sbrl -m experiment=fig_3_1                 the figure's sweep (arms x seeds)
 #   python -m sbrl experiment=fig_3_1 profile=smoke      tiny counts, same code path
 # Groups: fa/ (function approximators), data/, env/, agent/, exploration/, arm/ (the compared
-# methods of each figure), experiment/ (one per figure or table), hydra/launcher/.
+# methods of each figure), experiment/ (one per figure or table), reading/ (the readings of
+# ambiguous sentences of the text: primary, or one alternative; each experiment's sweep runs
+# the readings that can change its claims), hydra/launcher/.
 defaults:
   - base_config
   - _self_
@@ -15,6 +17,7 @@ defaults:
   - evaluation: null
   - arm: null
   - experiment: null
+  - reading: primary
   - override hydra/job_logging: sbrl
 
 seed: 0

@@ -54,13 +54,15 @@ def build_fitted_q(cfg: DictConfig):
 
     a = cfg.agent
     fa = build_fa(cfg)
-    filter_ = heuristics.FILTERS[a.filter](a.filter_threshold) if a.filter == "rmse" else heuristics.FILTERS[a.filter]()
-    blend = heuristics.BLENDS[a.blend](a.blend_c) if a.blend == "union" else heuristics.BLENDS[a.blend]()
+    filter_cls = heuristics.FILTERS[a.filter]
+    filter_ = filter_cls(a.filter_threshold) if issubclass(filter_cls, heuristics.RMSEFilter) else filter_cls()
+    blend = (heuristics.BLENDS[a.blend](a.blend_c, discarded=a.blend_discarded) if a.blend == "union"
+             else heuristics.BLENDS[a.blend]())
     return FittedQAgent(
         env_cfg=cfg.env, fa=fa, filter=filter_, blend=blend, transfer=heuristics.TRANSFERS[a.transfer](),
         exploration=instantiate(cfg.exploration), rng=rng(cfg.seed, "exploration"),
         env_seed=child_seed(cfg.seed, "env"), gamma=a.discount, samples_per_minibatch=a.samples_per_minibatch,
-        warm_start=a.warm_start, kernel_gamma=cfg.fa.get("gamma"),
+        warm_start=a.warm_start, kernel_gamma=cfg.fa.get("gamma"), bellman_target=a.bellman_target,
     )
 
 

@@ -1,7 +1,7 @@
 """What the figures that analyse trained agents share (fig-4.4, 4.7, 4.8, 4.9).
 
 Such a figure trains nothing: its job loads the final target FA of the same (arm, seed,
-profile) from the figure that trained it (``source`` in its config, e.g. ``fig-4.3``) and
+profile, reading) from the figure that trained it (``source`` in its config, e.g. ``fig-4.3``) and
 evaluates it — a greedy trajectory, Q on a grid — logging what its report plots.
 """
 
@@ -17,7 +17,7 @@ from sbrl.agents.common import StateActionInputs, make_env
 def trained_agent(cfg: DictConfig):
     """(model, inputs, q_values) of the source figure's run for this job's arm and seed;
     ``q_values(states)`` → (n, A). Raises LookupError if that run does not exist."""
-    source = tracking.find_job_run(str(cfg.source), str(cfg.arm), int(cfg.seed), str(cfg.profile))
+    source = tracking.find_job_run(str(cfg.source), str(cfg.arm), int(cfg.seed), str(cfg.profile), str(cfg.reading))
     if source is None:
         raise LookupError(f"{cfg.figure} analyses {cfg.source}'s trained agents, but {cfg.source} has no "
                           f"FINISHED {cfg.profile} run of arm {cfg.arm!r}, seed {cfg.seed}: run "

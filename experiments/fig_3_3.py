@@ -15,11 +15,11 @@ episodes and over the runs, is at least 90% of the optimum. Oscillation is measu
 within-run std of the learning episodes' reward (relative to the optimum) over the same
 window.
 
-Kernel width. The dissertation gives none for the chain. The claim arms use one γ_k = 30 on
-inputs standardised by the chain's bounds (the project's "normalized input" convention), so
-the kernel is a fixed fraction of the chain: near tabular on 11 states, broad on 101. The
-``*_states`` arms fix the width in states instead (neighbouring states k = 0.41 at every
-size). They are not claim arms; the report shows both, because the verdicts depend on it.
+Kernel width. The dissertation gives none for the chain. Primary reading: a width fixed in
+states (γ_k = 30 on inputs scaled as on the 21-state chain, neighbouring states k = 0.41 at
+every size; conf/arm/fig_3_3/). The reading ``chain_kernel_relative`` standardises by each
+chain's own bounds instead, so the kernel is a fixed fraction of the chain: near tabular on
+11 states, broad on 101 (conf/reading/chain_kernel_relative.yaml argues the choice).
 """
 
 from __future__ import annotations
@@ -38,18 +38,16 @@ from experiments._online import (
 )
 
 CLAIMS = ("C-3.3-small-learn", "C-3.3-large-oscillates")
-ARMS = ("n11", "n21", "n41", "n101")  # the claim arms: γ_k = 30 relative to the chain
-# the same sizes with the kernel width fixed in states (n21 is both: γ_k = 30 there)
-STATES_ARMS = ("n11_states", "n21", "n41_states", "n101_states")
+ARMS = ("n11", "n21", "n41", "n101")
 PAPER_SIZE = {11: 10, 21: 20, 41: 40, 101: 100}
 COLOR = {11: "C0", 21: "C1", 41: "C2", 101: "C3"}
 ALMOST = 0.9  # "almost optimal": at least 90% of the optimal mean reward per step
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 70 paper runs (7 arms × 10 seeds) of 2026-12-12 whose report was committed in dbc5ff1"
+PAPER_NOTES_RUNS = "the paper runs of 2026-12-15 (4 sizes × 10 seeds under each reading)"
 PAPER_NOTES = (
-    "The claim arms were configured before the *_states arms were run, and the claims are judged on them; "
-    "which width convention the dissertation used decides the verdicts (compare the two conventions in the "
-    "per-arm table and the claims' notes).")
+    "Which width convention the dissertation used decides the verdicts; the primary reading (a width fixed "
+    "in states) was argued from the text's explanation for 100 states before these runs "
+    "(conf/reading/chain_kernel_relative.yaml). Compare the readings side by side above.")
 
 run = run_online_job
 
@@ -93,7 +91,7 @@ def report(runs):
     from sbrl.report import PaperNotes, Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["reward", "greedy_reward", "n_rv", "optimal_reward"])
-    arms = sorted((a for a in runs.arms if a in ARMS + STATES_ARMS), key=lambda a: (size_of(a), a))
+    arms = sorted((a for a in runs.arms if a in ARMS), key=size_of)
     stats, online, greedy = arm_stats(history, arms)
     q_range = final_q_range(runs, "q")
     for arm in arms:
@@ -101,9 +99,8 @@ def report(runs):
         stats[arm]["q_range"] = q_range.get(arm)
     n_rv = curves_by_arm(history[history.step > 0], "n_rv")
 
-    claim_arms = [a for a in arms if a in ARMS]
-    states_arms = [a for a in arms if a in STATES_ARMS]
-    fig, axes = plt.subplots(1, 4, figsize=(22, 4.8), gridspec_kw={"width_ratios": [2, 1.3, 1.2, 1.3]})
+    claim_arms = arms
+    fig, axes = plt.subplots(1, 3, figsize=(18, 4.8), gridspec_kw={"width_ratios": [2, 1.3, 1.2]})
     ax = axes[0]
     for arm in claim_arms:
         steps, values = online[arm]
@@ -112,10 +109,11 @@ def report(runs):
     ax.set_xlabel("episode")
     ax.set_ylabel("reward per step / optimum (learning episode)")
     ax.set_title(f"fig-3.3: boRVM-RL (l = {runs.param('fa.buffer_size')}), chains ({runs.profile}, "
-                 f"{len(runs)} runs; 95% band)")
+                 f"{len(runs)} runs, reading {runs.reading}; 95% band)")
     ax.legend(fontsize=8)
-    for ax, group, title in ((axes[1], claim_arms, "γ_k = 30 on the standardised chain (claims)"),
-                             (axes[3], states_arms, "width fixed in states: k(neighbours) = 0.41")):
+    k_text = ", ".join(f"{size_of(a)}: {stats[a]['k_neighbour']:.2f}" for a in claim_arms
+                       if stats[a].get("k_neighbour") is not None)
+    for ax, group, title in ((axes[1], claim_arms, f"greedy policy; k(neighbour states) {k_text}"),):
         for arm in group:
             steps, values = greedy[arm]
             plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm), color=COLOR.get(size_of(arm)))
@@ -138,14 +136,19 @@ def report(runs):
 
 def neighbour_kernel(frame):
     """k between neighbouring states, same action, of the run's RBF on standardised inputs:
-    exp(−γ_k (√12 / (n − 1))²), the state index spanning n − 1 (sbrl.kernels). None if the
-    runs did not log γ_k and n."""
+    exp(−γ_k (√12 / span)²), the state index standardised by a span of ``fa.bounds`` (the
+    primary reading: 20, as on the 21-state chain) or of the chain's own n − 1 states
+    (bounds null; sbrl.kernels). None if the runs did not log γ_k and n."""
+    import json
+
     try:
         gamma = float(frame["params.fa.gamma"].iloc[0])
         n = int(float(frame["params.env.kwargs.n_states"].iloc[0]))
+        bounds = json.loads(str(frame["params.fa.bounds"].iloc[0])) if "params.fa.bounds" in frame else None
     except (KeyError, IndexError, TypeError, ValueError):
         return None
-    return float(np.exp(-gamma * 12.0 / (n - 1) ** 2))
+    span = float(bounds[1][0] - bounds[0][0]) if bounds else float(n - 1)
+    return float(np.exp(-gamma * 12.0 / span ** 2))
 
 
 def _pct(x):
@@ -176,12 +179,6 @@ def _claims(stats):
             if any(stats[a]["late_rv"] < 5 for a in small if not stats[a]["converged"]):
                 note += " (late mean #RV " + ", ".join(f"{stats[a]['late_rv']:.1f}" for a in small) + \
                         ": the online RVM loses its RVs; see the notes)"
-        alt = [a for a in ("n11_states", "n41_states") if a in stats and stats[a]["greedy"]]
-        if alt:
-            alt_ok = all(stats[a]["converged"] for a in alt + (["n21"] if "n21" in stats else []))
-            note += "; with the kernel width fixed in states instead: " + ", ".join(
-                f"{a} greedy {stats[a]['greedy']['mean']:.2f}" for a in alt) + \
-                f" (the claim {'holds' if alt_ok else 'fails'} under that convention)"
         claims.append(Claim("C-3.3-small-learn", "sizes <= 40 converge to an almost optimal policy",
                             "; ".join(_fmt(a, stats[a]) for a in small), ok, note=note))
     else:
@@ -195,13 +192,6 @@ def _claims(stats):
             note += (f"; it does not converge because the TD fit diverges: in {qr['outside']:.0%} of the runs the final Q "
                      f"leaves the feasible [0, {qr['bound']:.0f}] (median max abs(Q) {qr['max_abs']:.3g}), not an "
                      "oscillation around a good policy (notes)")
-        alt = stats.get("n101_states")
-        if alt and alt["greedy"]:
-            outcome = ("converges (the claim fails under that convention)" if alt["converged"]
-                       else "does not converge (the claim holds under that convention)")
-            note += (f"; with the kernel width fixed in states instead (arm n101_states, k(neighbours) "
-                     f"{alt['k_neighbour']:.2f}) the 101-state chain reaches greedy {alt['greedy']['mean']:.2f} and "
-                     + outcome)
         claims.append(Claim("C-3.3-large-oscillates", "size 100 does not converge (oscillates) within 500 episodes",
                             _fmt("n101", s), not s["converged"], note=note))
     else:
@@ -218,13 +208,16 @@ def _notes(stats, runs):
                 f"{max(claim_rvs):.1f}" if claim_rvs else "")
     episodes, steps = runs.param("agent.n_episodes"), runs.param("agent.steps_per_episode")
     claim_gamma = "/".join(sorted({runs.param("fa.gamma", a) for a in ARMS if a in runs.arms})) or "?"
+    bounds = runs.param("fa.bounds", default="None")
+    scaling = ("each chain's own bounds (a width relative to the chain)" if bounds in ("None", "null")
+               else f"the bounds {bounds} (a width fixed in states, as on the 21-state chain)")
     rows = ["## Per arm (last-window statistics, relative to the optimum)", "",
-            f"The claim arms n11–n101 use γ_k = {claim_gamma} on inputs standardised by the chain's bounds; the "
-            "*_states arms fix the width in states instead (n21 is both).", "",
+            f"The arms n11–n101 use γ_k = {claim_gamma} on inputs standardised by {scaling}; "
+            "k(neighbour states) is the kernel between neighbouring states under that scaling.", "",
             "| arm | states | k(neighbour states) | optimum (reward/step) | greedy (mean, worst run) "
             "| late greedy evaluations almost optimal | online (mean ± within-run std) | #RV |",
             "|---|---|---|---|---|---|---|---|"]
-    for arm in sorted(stats, key=lambda a: (a not in ARMS, size_of(a))):
+    for arm in sorted(stats, key=size_of):
         s = stats[arm]
         g = s["greedy"]
         rows.append(f"| {arm} | {size_of(arm)} | "
@@ -236,12 +229,12 @@ def _notes(stats, runs):
     rows += ["", f"A greedy evaluation is almost optimal at >= {ALMOST:.0%} of the optimum; the share is over the "
              "late evaluations of all runs. A size that fails with a high share oscillates around the optimal policy; "
              "with a low share it is stuck away from it.",
-             "", "One γ_k on inputs standardised by the chain's bounds is one width relative to the chain: in states "
-             "it is narrow on the short chains (near tabular at 11 states, k(neighbour states) in the table) and "
-             f"broad on the long ones{', ' + rv_range if rv_range else ''}. The dissertation gives no width; the "
-             "claims are judged on the claim arms. Compare the two conventions in the table.",
+             "", "Under the primary reading the width is fixed in states (the same k(neighbour states) at every size); "
+             "under `chain_kernel_relative` one γ_k on inputs standardised by each chain's bounds is one width "
+             "relative to the chain: narrow in states on the short chains (near tabular at 11 states) and broad on "
+             f"the long ones{' (' + rv_range.removeprefix('while ') + ')' if rv_range else ''}.",
              "", "## Final Q against the feasible range", "",
-             *q_range_rows({a: stats[a]["q_range"] for a in sorted(stats, key=lambda a: (a not in ARMS, size_of(a)))
+             *q_range_rows({a: stats[a]["q_range"] for a in sorted(stats, key=size_of)
                             if stats[a].get("q_range")}, str),
              "", "Rewards are 0 or 1, so every policy's Q lies in [0, 1/(1 − γ)]. A final Q far outside it is a "
              "diverged TD fit: the kernel of a long chain is broad in states (k(neighbour states) above), "
@@ -256,9 +249,8 @@ def _notes(stats, runs):
              f"- {episodes} episodes of {steps} steps per run. Each episode starts from a uniform random state (the "
              f"env's start distribution); ε decays per episode from {runs.param('exploration.start')} to "
              f"{runs.param('exploration.end')} over the {runs.param('exploration.steps')} episodes.",
-             f"- boRVM l = {runs.param('fa.buffer_size')}, RBF γ_k = {claim_gamma} "
-             "(the claim arms) on (state index, action) standardised by the chain's bounds "
-             "(sbrl.kernels; pilots in conf/experiment/fig_3_3.yaml).",
+             f"- boRVM l = {runs.param('fa.buffer_size')}, RBF γ_k = {claim_gamma} on (state index, action) "
+             f"standardised by {scaling} (sbrl.kernels; pilots in conf/experiment/fig_3_3.yaml).",
              "- β from the stored samples only (RVs and buffer; `fa.beta_memory=0`, the orvm_rl default): eq. 2.14 "
              "on the oRVM's Φ. See below for why not the pooled estimate the OnlineRVM uses for regression.",
              "- Greedy evaluation: exact (transition table), from every state, every "

@@ -23,6 +23,8 @@ import numpy as np
 from omegaconf import DictConfig
 from tqdm import tqdm
 
+from sbrl.config import PRIMARY
+
 log = logging.getLogger(__name__)
 
 CLAIMS = ("C-4.1-sparser",)
@@ -81,7 +83,7 @@ def load_rvm(profile: str):
     except LookupError as err:
         log.info("no RVM-RL runs to compare with: %s", err)
         return None, None, f"{RVM_FIGURE} has no FINISHED {profile} runs in this store; run `make reproduce-fig-4.3` first"
-    rvm = fig.frame[fig.frame["arm"] == RVM_ARM]
+    rvm = fig.frame[(fig.frame["arm"] == RVM_ARM) & (fig.frame["reading"] == PRIMARY)]
     if rvm.empty:
         return None, None, f"{RVM_FIGURE} has no FINISHED {profile} runs of its {RVM_ARM} arm; run `make reproduce-fig-4.3` first"
     history = dataclasses.replace(fig, frame=rvm.reset_index(drop=True)).metric_history(["n_rv"])

@@ -32,7 +32,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from sbrl import REPO_ROOT
-from sbrl.config import ConfigValueError, register_configs, validate
+from sbrl.config import PRIMARY, ConfigValueError, apply_reading, register_configs, validate
 from sbrl.tracking import causes
 
 CONF_DIR = REPO_ROOT / "conf"
@@ -60,7 +60,11 @@ def run_job(cfg: DictConfig, overrides: Sequence[str] = (), hydra_job: bool = Fa
     from sbrl.progress import Job
     from sbrl.tracking import Interrupted, JobRun, signal_received
 
+    changed = apply_reading(cfg)
     job = Job.from_hydra(cfg, overrides) if hydra_job else Job(cfg, overrides)
+    if cfg.reading != PRIMARY and not changed:
+        job.skipped(f"reading {cfg.reading} does not change this arm (its primary run stands for it)")
+        return None
     if job.finished_before():
         job.skipped()
         return None
@@ -191,8 +195,11 @@ def _expand(overrides: Sequence[str]) -> List[List[str]]:
     return [list(job) for batch in batches for job in batch]
 
 
-def compose_job(overrides: Sequence[str], return_hydra_config: bool = False) -> DictConfig:
-    """Compose one job's config exactly as ``python -m sbrl`` would, and validate it."""
+def compose_job(overrides: Sequence[str], return_hydra_config: bool = False,
+                changes: Optional[List[str]] = None) -> DictConfig:
+    """Compose one job's config exactly as ``python -m sbrl`` would (its reading applied,
+    :func:`sbrl.config.apply_reading`), and validate it. ``changes``: a list that receives
+    the keys the reading changed."""
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
@@ -207,6 +214,9 @@ def compose_job(overrides: Sequence[str], return_hydra_config: bool = False) -> 
     finally:
         GlobalHydra.instance().clear()
     try:
+        changed = apply_reading(cfg)
+        if changes is not None:
+            changes.extend(changed)
         validate(cfg)
         if importlib.util.find_spec(str(cfg.module)) is None:
             raise ConfigValueError("module", f"{cfg.module!r} cannot be imported")
@@ -287,6 +297,29 @@ def check_arm(experiment: Optional[str], arm: Optional[str]) -> None:
         owner = arm.rsplit("/", 1)[0]
         raise ConfigError(f"arm {arm!r} belongs to {owner}, not {experiment}: {listing}")
     raise ConfigError(f"arm {arm!r} does not exist: {listing}")
+
+
+def readings_of(experiment: str) -> List[str]:
+    """The readings an experiment's sweep runs (its ``hydra.sweeper.params.reading``),
+    primary first; ``[primary]`` if it names none."""
+    spec = OmegaConf.load(CONF_DIR / "experiment" / f"{experiment}.yaml")
+    listed = OmegaConf.select(spec, "hydra.sweeper.params.reading", default=None)
+    names = [r.strip() for r in str(listed).split(",")] if listed else []
+    return [PRIMARY] + [r for r in names if r and r != PRIMARY]
+
+
+def reading_changes(experiment: str, arm: str, reading: str, profile: str = "paper") -> List[str]:
+    """The config keys that ``reading`` changes in the experiment's ``arm`` (arm name without
+    the experiment prefix); [] when it leaves the arm as in the primary reading."""
+    changes: List[str] = []
+    compose_job([f"experiment={experiment}", f"arm={experiment}/{arm}", f"reading={reading}",
+                 f"profile={profile}"], changes=changes)
+    return changes
+
+
+def reading_text(reading: str) -> str:
+    """The reading's description: the comment at the top of conf/reading/<reading>.yaml."""
+    return _comment(CONF_DIR / "reading" / f"{reading}.yaml")
 
 
 def _choices(overrides: Sequence[str]) -> Dict[str, str]:
@@ -456,6 +489,9 @@ def experiment_help(overrides: Sequence[str]) -> str:
     for arm in arms_of(name):
         label = arm.split("/")[-1] + ("*" if arm == default else "")
         out.append(_entry(label, _summary(_comment(CONF_DIR / "arm" / f"{arm}.yaml"))))
+    out += ["", "readings (reading=NAME; the text's ambiguous sentences, conf/reading/; the sweep runs these):"]
+    for reading in readings_of(name):
+        out.append(_entry(reading, _summary(reading_text(reading))))
     params = cfg.hydra.sweeper.get("params") or {}
     sweep = [f"{key}={value}" for key, value in params.items()]
     n_jobs = len(_expand(sweep)) if sweep else 1

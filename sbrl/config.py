@@ -18,10 +18,12 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 #: The profiles: ``paper`` is the dissertation's scale, ``smoke`` shrinks the counts only.
 PROFILES = ("paper", "smoke")
+#: The reading every figure's report argues for from the text (conf/reading/primary.yaml).
+PRIMARY = "primary"
 
 
 class ConfigValueError(ValueError):
@@ -248,11 +250,16 @@ class FittedQConf:
     samples_per_minibatch: int = 1000
     #: Train the same model in place (neural fitted Q) instead of a fresh one per minibatch.
     warm_start: bool = False
-    filter: str = "rmse"          # sbrl.heuristics.FILTERS
-    filter_threshold: float = 1.0  # τ of the RMSE filter
+    filter: str = "rmse"          # sbrl.heuristics.FILTERS (rmse_relative: reading tau_relative)
+    filter_threshold: float = 1.0  # τ of the RMSE filter (rmse_relative: a multiple of std(y))
     blend: str = "union"          # sbrl.heuristics.BLENDS
     blend_c: float = 1.0          # c of w <- (1 - c) w + c w_new
-    transfer: str = "snapshot"    # sbrl.heuristics.TRANSFERS
+    #: the FA's RVs the new RVM does not keep: "fade" ((1 - c) w) or "zero" (reading discard_zero)
+    blend_discarded: str = "fade"
+    transfer: str = "accumulated"  # sbrl.heuristics.TRANSFERS (latest: reading transfer_latest)
+    #: whose Q the Bellman target y = r + γ max_a Q(s', a) takes: the target FA ("fa") or
+    #: the last accepted minibatch RVM ("last_rvm", reading target_last_rvm)
+    bellman_target: str = "fa"
 
     def __post_init__(self) -> None:
         from sbrl.heuristics import BLENDS, FILTERS, TRANSFERS
@@ -260,7 +267,9 @@ class FittedQConf:
         _require(0 <= self.discount <= 1, "discount", f"must be in [0, 1] (got {self.discount})")
         _positive(self, "n_minibatches", "samples_per_minibatch", "filter_threshold")
         _require(0 < self.blend_c <= 1, "blend_c", f"must be in (0, 1] (got {self.blend_c})")
-        for key, table in (("filter", FILTERS), ("blend", BLENDS), ("transfer", TRANSFERS)):
+        choices = (("filter", FILTERS), ("blend", BLENDS), ("transfer", TRANSFERS),
+                   ("blend_discarded", ("fade", "zero")), ("bellman_target", ("fa", "last_rvm")))
+        for key, table in choices:
             value = getattr(self, key)
             _require(value in table, key, f"must be one of {sorted(table)} (got {value!r})")
 
@@ -423,6 +432,13 @@ class Config:
     start_state: Optional[List[float]] = None
     max_steps: Optional[int] = None
     grid: Optional[int] = None
+    #: The reading of the dissertation's text this job runs under (conf/reading/<name>.yaml;
+    #: ``primary`` is the one each figure's report argues for). A reading is a set of
+    #: assignments ``reading_sets`` (key path → value) applied, by :func:`apply_reading`,
+    #: to every job whose config matches ``reading_when`` (key path → value).
+    reading: str = "primary"
+    reading_when: Dict[str, Any] = field(default_factory=dict)
+    reading_sets: Dict[str, Any] = field(default_factory=dict)
     #: Per-profile counts; ``scale`` is the selected profile's entry.
     scales: Dict[str, Any] = field(default_factory=dict)
     scale: Any = None
@@ -462,6 +478,36 @@ def register_configs() -> None:
 
 #: The groups whose values :func:`validate` checks through their dataclass.
 VALIDATED_GROUPS = ("fa", "data", "env", "agent", "exploration", "evaluation")
+
+
+_ABSENT = object()
+
+
+def _plain(value: Any) -> Any:
+    return OmegaConf.to_container(value, resolve=True) if isinstance(value, (DictConfig, ListConfig)) else value
+
+
+def apply_reading(cfg: DictConfig) -> List[str]:
+    """Apply the job's reading to its config, in place; returns the keys it changed.
+
+    The reading applies when every ``reading_when`` key exists with that value (a reading of
+    the RMSE filter leaves the arms without one alone); then each ``reading_sets`` key that
+    exists in the job's config gets the reading's value (the guard of the online RVMs is not
+    a key of GPTD's). A reading that changes nothing leaves the job as its primary run: the
+    runner skips it (:func:`sbrl.app.run_job`) and the report takes the primary run instead.
+    Applying twice changes nothing more."""
+    when = _plain(cfg.get("reading_when")) or {}
+    for key, wanted in when.items():
+        if _plain(OmegaConf.select(cfg, key, default=_ABSENT)) != wanted:
+            return []
+    changed = []
+    for key, value in (_plain(cfg.get("reading_sets")) or {}).items():
+        current = OmegaConf.select(cfg, key, default=_ABSENT)
+        if current is _ABSENT or _plain(current) == value:
+            continue
+        OmegaConf.update(cfg, key, value, merge=False)
+        changed.append(key)
+    return changed
 
 
 def validate(cfg: DictConfig) -> None:

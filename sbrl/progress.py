@@ -229,9 +229,9 @@ class Job:
         if self.sweep is not None:
             self.sweep.record(event=event, num=self.num, **extra)
 
-    def skipped(self) -> None:
+    def skipped(self, why: str = "already FINISHED (force=true re-runs it)") -> None:
         self._record("skipped")
-        log.info("skip     %s%s: already FINISHED (force=true re-runs it)", self.label, self._number())
+        log.info("skip     %s%s: %s", self.label, self._number(), why)
 
     def started(self) -> None:
         if self.sweep is not None:

@@ -56,6 +56,7 @@ TAG_SEED = "sbrl.seed"
 TAG_PROFILE = "sbrl.profile"
 TAG_KIND = "sbrl.kind"  # "job" for training runs, "report" for rendered reports
 TAG_CONFIG_HASH = "sbrl.config_hash"
+TAG_READING = "sbrl.reading"  # the reading of the text the job ran under (conf/reading/)
 TAG_GIT = "sbrl.git_commit"
 TAG_HOST = "sbrl.host"
 TAG_PID = "sbrl.pid"
@@ -426,6 +427,7 @@ class JobRun:
             TAG_ARM: self.arm,
             TAG_SEED: str(self.seed),
             TAG_PROFILE: str(self.cfg.profile),
+            TAG_READING: str(self.cfg.get("reading", "primary")),
             TAG_KIND: "job",
             TAG_CONFIG_HASH: self.hash,
             TAG_GIT: git_commit(),
@@ -570,8 +572,8 @@ class JobRun:
 # --------------------------------------------------------------------------------------
 # Reading what other jobs logged (figures that analyse another figure's trained agents)
 # --------------------------------------------------------------------------------------
-def find_job_run(figure: str, arm: str, seed: int, profile: str):
-    """The latest FINISHED job run of (figure, arm, seed, profile), or None."""
+def find_job_run(figure: str, arm: str, seed: int, profile: str, reading: str = "primary"):
+    """The latest FINISHED job run of (figure, arm, seed, profile) under ``reading``, or None."""
     mlflow_client = client()
     exp = with_retry(mlflow_client.get_experiment_by_name, figure)
     if exp is None:
@@ -580,7 +582,7 @@ def find_job_run(figure: str, arm: str, seed: int, profile: str):
         mlflow_client.search_runs, [exp.experiment_id],
         filter_string=(f"attributes.status = 'FINISHED' and tags.`{TAG_KIND}` = 'job' and "
                        f"tags.`{TAG_ARM}` = '{arm}' and tags.`{TAG_SEED}` = '{seed}' and "
-                       f"tags.`{TAG_PROFILE}` = '{profile}'"),
+                       f"tags.`{TAG_PROFILE}` = '{profile}' and tags.`{TAG_READING}` = '{reading}'"),
         order_by=["attributes.start_time DESC"], max_results=1)
     return runs[0] if runs else None
 

@@ -127,7 +127,9 @@ def test_short_help_experiment_help_and_hydra_help(help_page, tmp_path):
         assert re.search(rf"^  {arm.split('/')[1]}\*? ", page.stdout, re.M), arm
     sweep = OmegaConf.load(CONF / "experiment" / "fig_3_1.yaml").hydra.sweeper.params.arm
     assert f"arm={sweep}" in page.stdout
-    assert "profile=smoke: 6 jobs" in page.stdout  # 3 arms x 2 smoke seeds
+    assert "profile=smoke: 18 jobs" in page.stdout  # 3 arms x 2 smoke seeds x 3 readings
+    for reading in ("primary", "guard_loose", "iterations_1000"):
+        assert re.search(rf"^  {reading}\s", page.stdout, re.M), reading
 
     hydra_help = run_cli(["--hydra-help"], uri, tmp_path)
     assert hydra_help.returncode == 0 and "Hydra" in hydra_help.stdout

@@ -10,7 +10,8 @@ from sbrl.agents.common import StateActionInputs, Transitions, make_env
 from sbrl.agents.fitted_q import FittedQAgent
 from sbrl.fa import RVM, load_npz
 from sbrl.fa.target import KernelExpansion
-from sbrl.heuristics import AcceptAll, NoTransfer, Replace, RMSEFilter, SnapshotStore, UnionBlend
+from sbrl.heuristics import (AcceptAll, LatestSnapshot, NoTransfer, RelativeRMSEFilter, Replace, RMSEFilter,
+                             SnapshotStore, UnionBlend)
 from sbrl.policies import EpsilonGreedy, ExponentialDecay
 
 MC = OmegaConf.create({"id": "sbrl/MountainCar-v0", "kwargs": {}})
@@ -50,11 +51,33 @@ def test_union_blend_with_c_one_drops_bases_the_new_rvm_lacks():
 
 
 def test_filter_accepts_below_threshold_only():
-    f = RMSEFilter(0.5)
-    assert f.accept(0.49) and not f.accept(0.5) and not f.accept(np.nan)
-    assert AcceptAll().accept(1e9)
+    f, y = RMSEFilter(0.5), np.array([0.0, 100.0])
+    assert f.accept(0.49, y) and not f.accept(0.5, y) and not f.accept(np.nan, y)
+    assert AcceptAll().accept(1e9, y)
     with pytest.raises(ValueError):
         RMSEFilter(0.0)
+
+
+def test_relative_filter_scales_with_the_spread_of_the_targets():
+    f = RelativeRMSEFilter(0.5)
+    small, large = np.array([-1.0, 1.0]), np.array([-100.0, 100.0])  # std 1 and 100
+    assert f.accept(0.49, small) and not f.accept(0.5, small)
+    assert f.accept(49.0, large) and not f.accept(50.0, large)
+    assert not f.accept(0.0, np.ones(4))  # constant targets: nothing to explain
+
+
+def test_discard_zero_keeps_only_the_new_rvms_bases():
+    a, b, c = [-0.5, 0.0, 1.0], [0.1, 0.02, -1.0], [0.3, -0.01, 0.0]
+    fade, zero = KernelExpansion(0.1, BOUNDS), KernelExpansion(0.1, BOUNDS)
+    for target, blend in ((fade, UnionBlend(0.25)), (zero, UnionBlend(0.25, discarded="zero"))):
+        UnionBlend(1.0).apply(target, HandMadeRVM([a, b], [2.0, -1.0]))
+        blend.apply(target, HandMadeRVM([b, c], [4.0, 8.0]))
+    np.testing.assert_allclose(fade.centres, [a, b, c])  # a fades: 0.75 * 2
+    np.testing.assert_allclose(fade.weights, [1.5, 0.25, 2.0])
+    np.testing.assert_allclose(zero.centres, [b, c])  # a, discarded by the new RVM, is gone
+    np.testing.assert_allclose(zero.weights, [0.75 * -1.0 + 0.25 * 4.0, 0.25 * 8.0])
+    with pytest.raises(ValueError):
+        UnionBlend(0.5, discarded="keep")
 
 
 def test_replace_makes_the_new_model_the_target():
@@ -72,6 +95,21 @@ def test_snapshot_store_keeps_the_transitions_of_the_rvs():
     np.testing.assert_array_equal(kept.rewards, [1.0, 3.0])
     np.testing.assert_array_equal(kept.states, states[[1, 3]])
     assert NoTransfer().transitions() is None
+
+
+def test_accumulated_store_unites_every_stored_rvm_latest_keeps_the_last():
+    states = np.arange(10, dtype=float).reshape(5, 2)
+    batch = Transitions(states, np.array([0, 1, 2, 0, 1]), np.arange(5.0), states + 1, np.zeros(5, bool))
+    inputs = np.hstack([states, batch.actions[:, None].astype(float)])
+    accumulated, latest = SnapshotStore(), LatestSnapshot()
+    for store in (accumulated, latest):
+        store.store(inputs[[3, 1]], inputs, batch)
+        # the next fit's pool holds the memory's rows too: a stored input is not stored twice
+        pool = Transitions.concatenate([batch, store.transitions()])
+        pool_inputs = np.hstack([pool.states, pool.actions[:, None].astype(float)])
+        store.store(inputs[[1, 4]], pool_inputs, pool)
+    np.testing.assert_array_equal(np.sort(accumulated.transitions().rewards), [1.0, 3.0, 4.0])
+    np.testing.assert_array_equal(np.sort(latest.transitions().rewards), [1.0, 4.0])
 
 
 def _agent(fa=None, **kwargs):
@@ -94,6 +132,19 @@ def test_targets_are_the_bellman_targets():
     inputs = StateActionInputs(make_env(MC))
     x = inputs.pairs(batch.next_states[:3], [0, 1, 2])
     np.testing.assert_allclose(q_next[np.arange(3), [0, 1, 2]], agent.target.predict(x))
+
+
+def test_last_rvm_targets_take_q_from_the_last_accepted_rvm():
+    agent = _agent(bellman_target="last_rvm")
+    UnionBlend(1.0).apply(agent.target, HandMadeRVM([[-0.5, 0.0, 1.0]], [-3.0]))  # the FA: not used
+    batch = agent.collect()
+    np.testing.assert_allclose(agent.bellman_targets(batch), batch.rewards)  # no RVM accepted yet: Q = 0
+    agent.train(batch)
+    model = agent.last_accepted
+    assert model is agent.last_model  # the filter (τ = 10) accepted it
+    q = np.asarray(model.predict(agent.inputs.all_actions(batch.next_states))).reshape(len(batch), 3)
+    expected = batch.rewards + 0.99 * np.where(batch.terminals, 0.0, q.max(axis=1))
+    np.testing.assert_allclose(agent.bellman_targets(batch), expected)
 
 
 def test_transfer_keeps_the_stored_rvs_as_the_next_models_initial_bases(monkeypatch):

@@ -172,9 +172,12 @@ def test_paper_runs_are_used_when_both_exist(smoke_store, dirs, tmp_path, monkey
     index = (reports / "README.md").read_text()
     assert "[CATALOGUE.md](../CATALOGUE.md)" in index and "C-9.9-stray" not in index
     assert f"| paper | {n_paper} |" in index and "| smoke |" not in index
-    # the other figures' committed rows are carried over unchanged
-    old_rows = [r for r in before[Path("README.md")].decode().splitlines()
-                if r.startswith("| [") and not r.startswith(f"| [{FIGURE}]")]
+    # the other figures' committed claims are carried over unchanged (each row of a claims.csv
+    # from before readings existed becomes a primary-reading row)
+    old_index = before[Path("README.md")].decode()
+    old_rows = [r for r in old_index.splitlines() if r.startswith("| [") and not r.startswith(f"| [{FIGURE}]")]
+    if "| reading |" not in old_index:
+        old_rows = [" | ".join((parts := r.split(" | "))[:2] + ["**primary**"] + parts[2:]) for r in old_rows]
     assert old_rows and all(r in index.splitlines() for r in old_rows)
     unchanged = {k: v for k, v in before.items() if k.parts[0] not in (FIGURE, "README.md")}
     assert {k: v for k, v in snapshot(reports).items() if k in unchanged} == unchanged

@@ -11,4 +11,4 @@ filter: rmse
 filter_threshold: 1.0
 blend: union
 blend_c: 1.0
-transfer: snapshot
+transfer: accumulated

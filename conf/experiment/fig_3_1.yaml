@@ -25,3 +25,5 @@ hydra:
     params:
       arm: fig_3_1/orvm,fig_3_1/borvm,fig_3_1/morvm
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first)
+      reading: primary,guard_loose,iterations_1000

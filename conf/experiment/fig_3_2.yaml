@@ -39,3 +39,5 @@ hydra:
     params:
       arm: fig_3_2/l0,fig_3_2/l1,fig_3_2/l2,fig_3_2/l4,fig_3_2/l10
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first)
+      reading: primary,guard_loose,beta_pooled,iterations_1000

@@ -6,11 +6,11 @@
 # Claims: C-3.3-small-learn, C-3.3-large-oscillates. The chain's ends are absorbing, as the
 # dissertation's transition equation reads (sbrl/Chain-v0 absorbing_ends=True, the default).
 # The FA (set by each arm: the experiment's values would override the arm's): boRVM-RL,
-# l = 10, RBF on (state index, action) standardised by the chain's bounds (sbrl.kernels),
-# gamma_k = 30 (the three actions are independent, k = e^-90 between them); beta from the
-# stored samples only (fa.beta_memory = 0, the orvm_rl default; OnlineRVM docstring).
-# The *_states arms fix the kernel width in states instead (neighbour k = 0.41 at every
-# size, as gamma_k = 30 on 21 states): not claim arms, shown beside them in the report.
+# l = 10, RBF on (state index, action) scaled as on the 21-state chain (a width fixed in
+# states, neighbour k = 0.41 at every size: the primary reading; chain_kernel_relative
+# standardises by each chain's bounds), gamma_k = 30 (the three actions are independent,
+# k = e^-90 between them); beta from the stored samples only (fa.beta_memory = 0, the
+# orvm_rl default; OnlineRVM docstring).
 # Pilots (seed 0, 500 episodes, epsilon 1 -> 0.01 over 500): 21 states, greedy policy at the
 # end 0.896 of 0.896 with gamma_k = 10 and 30; 41 states, 0.935 of 0.935 with 30, 0.003 with
 # 10 (beta collapsed); gamma_k = 100 (near tabular) oscillates between 0.45 and 0.90 on 21
@@ -47,5 +47,7 @@ exploration:
 hydra:
   sweeper:
     params:
-      arm: fig_3_3/n11,fig_3_3/n21,fig_3_3/n41,fig_3_3/n101,fig_3_3/n11_states,fig_3_3/n41_states,fig_3_3/n101_states
+      arm: fig_3_3/n11,fig_3_3/n21,fig_3_3/n41,fig_3_3/n101
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first)
+      reading: primary,guard_loose,chain_kernel_relative

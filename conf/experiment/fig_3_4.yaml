@@ -40,3 +40,5 @@ hydra:
     params:
       arm: fig_3_4/morvm_egreedy,fig_3_4/morvm_softmax,fig_3_4/gptd
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first)
+      reading: primary,guard_loose,walls_clipped

@@ -39,3 +39,5 @@ hydra:
     params:
       arm: fig_4_3/rvm,fig_4_3/nn,fig_4_3/gptd
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first)
+      reading: primary,tau_relative,target_last_rvm,transfer_latest,nn_reinit

@@ -39,3 +39,5 @@ hydra:
     params:
       arm: fig_4_6/rvm,fig_4_6/nn,fig_4_6/gptd
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first)
+      reading: primary,tau_relative,target_last_rvm,transfer_latest,discard_zero,nn_reinit

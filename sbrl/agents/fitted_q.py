@@ -5,7 +5,11 @@ One minibatch, top to bottom (Figure 4.1):
 1. **collect** N samples (s, a, r, s') with ε-greedy on the target FA; on reaching the
    goal (termination) the env restarts from a random state and collection goes on;
 2. **targets**: y = r + γ max_a Q_FA(s', a) (Q-learning; y = r at a terminal state);
-   the stored snapshot transitions are added with targets recomputed the same way;
+   the stored snapshot transitions are added with targets recomputed the same way.
+   Algorithm 2 writes the target as Q_{w,α,β}; ``bellman_target="last_rvm"`` reads the
+   subscripts as naming the last accepted minibatch RVM (reading ``target_last_rvm``);
+   the primary reading is the target FA that "shapes the target function approximator
+   for the next Q value estimation" (§4.1);
 3. **train** a new FA: for RVM-RL a fresh RVM whose initial bases are the transferred RVs
    (``fit(X, y, initial_basis=X_transfer, initial_targets=y_transfer)``); for neural
    fitted Q the same network, warm-started, for a few SCG iterations;
@@ -74,6 +78,7 @@ class FittedQAgent:
     samples_per_minibatch: int = 1000
     warm_start: bool = False
     kernel_gamma: Optional[float] = None  # the target expansion's kernel width (RVM arms)
+    bellman_target: str = "fa"  # "fa" (the target FA) or "last_rvm" (the last accepted RVM)
     timers: Timers = field(default_factory=Timers)
 
     def __post_init__(self) -> None:
@@ -84,6 +89,7 @@ class FittedQAgent:
         self._first_reset = True
         self._x_buffer = self.inputs.all_actions(np.zeros(len(self.inputs.bounds[0]) - 1))
         self.last_model = None
+        self.last_accepted = None  # the last minibatch model the filter accepted
 
     # ----- Q of the target FA ----------------------------------------------------------
     def q_values(self, states: np.ndarray) -> np.ndarray:
@@ -126,8 +132,18 @@ class FittedQAgent:
         return Transitions(S, A, R, S2, T)
 
     def bellman_targets(self, batch: Transitions) -> np.ndarray:
-        """y = r + γ max_a Q_FA(s', a), and y = r where s' is terminal (Q-learning)."""
-        future = self.q_values(batch.next_states).max(axis=1)
+        """y = r + γ max_a Q(s', a), and y = r where s' is terminal (Q-learning); Q is the
+        target FA's, or the last accepted RVM's (``bellman_target="last_rvm"``; 0 before
+        any was accepted)."""
+        if self.bellman_target == "last_rvm":
+            states = np.atleast_2d(batch.next_states)
+            if self.last_accepted is None:
+                future = np.zeros(len(states))
+            else:
+                q = np.asarray(self.last_accepted.predict(self.inputs.all_actions(states)))
+                future = q.reshape(len(states), self.n_actions).max(axis=1)
+        else:
+            future = self.q_values(batch.next_states).max(axis=1)
         return batch.rewards + self.gamma * np.where(batch.terminals, 0.0, future)
 
     def train(self, batch: Transitions) -> Dict[str, float]:
@@ -152,8 +168,9 @@ class FittedQAgent:
                 X_all, y_all, pool = X, y, batch
         t2 = time.perf_counter()
         rmse = float(np.sqrt(np.mean((np.asarray(model.predict(X_all)) - y_all) ** 2)))
-        accepted = self.filter.accept(rmse)
+        accepted = self.filter.accept(rmse, y_all)
         if accepted:
+            self.last_accepted = model
             self.target = self.blend.apply(self.target, model)
             if hasattr(model, "relevance_vectors_"):
                 self.transfer.store(model.relevance_vectors_, X_all, pool)

@@ -76,6 +76,14 @@ class KernelExpansion:
                 merged_w[i] += c * w_new
         self.set(np.array(merged_c).reshape(-1, d), np.array(merged_w), (1.0 - c) * self.intercept + c * intercept)
 
+    def keep_only(self, centres: np.ndarray) -> None:
+        """Drop every basis not in ``centres`` (matched by exact input vector): the
+        ``discard_zero`` reading of "The weights for discarded RVs become zero"."""
+        d = self.kernel.n_features
+        wanted = {row.tobytes() for row in np.asarray(centres, dtype=float).reshape(-1, d)}
+        keep = np.array([row.tobytes() in wanted for row in self.centres], dtype=bool)
+        self.set(self.centres[keep], self.weights[keep], self.intercept)
+
     def n_active(self, threshold: float = 1e-5) -> int:
         """Bases with |w| > threshold (section 6.4's "active RVs")."""
         return int(np.sum(np.abs(self.weights) > threshold))

@@ -51,7 +51,8 @@ REPORTS_DIR = REPO_ROOT / "reports"  # committed; paper-scale reports only
 SMOKE_REPORTS_DIR = REPO_ROOT / "outputs" / "smoke-reports"
 CATALOGUE = REPO_ROOT / "CATALOGUE.md"  # the claims catalogue: figures, parameters, claim ids
 PROFILES = ("paper", "smoke")
-CLAIM_COLUMNS = ["claim_id", "dissertation", "measured", "holds", "scale", "runs", "note"]
+CLAIM_COLUMNS = ["claim_id", "reading", "primary", "dissertation", "measured", "holds", "scale", "runs", "note"]
+PRIMARY = "primary"  # the reading each report argues for (sbrl.config.PRIMARY)
 
 
 # --------------------------------------------------------------------------------------
@@ -107,9 +108,9 @@ class Rendered:
 # --------------------------------------------------------------------------------------
 @dataclass
 class Runs:
-    """The FINISHED job runs of one figure and profile, one row per (arm, seed).
+    """The FINISHED job runs of one figure and profile, one row per (arm, seed, reading).
 
-    ``frame`` has columns run_id, arm, seed, profile, start_time plus ``params.*`` and the
+    ``frame`` has columns run_id, arm, seed, profile, reading, start_time plus ``params.*`` and the
     last value of every metric (``metrics.*``), as ``mlflow.search_runs`` gives them. If a
     job was forced to run again, only its latest run is kept.
     """
@@ -125,6 +126,28 @@ class Runs:
     @property
     def arms(self) -> List[str]:
         return sorted(self.frame["arm"].unique())
+
+    @property
+    def readings(self) -> List[str]:
+        """The readings these runs ran under, primary first."""
+        found = set(self.frame["reading"]) if "reading" in self.frame else set()
+        return ([PRIMARY] if PRIMARY in found else []) + sorted(found - {PRIMARY})
+
+    @property
+    def reading(self) -> str:
+        """The reading of these runs (one reading: see :meth:`under`)."""
+        readings = self.readings
+        return readings[0] if len(readings) == 1 else "+".join(readings)
+
+    def under(self, reading: str, unchanged: Sequence[str] = ()) -> "Runs":
+        """The runs of one reading; for the arms in ``unchanged`` (arms the reading leaves as
+        they are: their jobs were skipped) the primary reading's runs stand in."""
+        frame = self.frame
+        mine = frame[frame["reading"] == reading]
+        stand_in = frame[(frame["reading"] == PRIMARY) & frame["arm"].isin(list(unchanged))
+                         & ~frame["arm"].isin(set(mine["arm"]))]
+        picked = pd.concat([mine, stand_in]).sort_values(["arm", "seed"]).reset_index(drop=True)
+        return dataclasses.replace(self, frame=picked)
 
     def of_arm(self, arm: str) -> pd.DataFrame:
         return self.frame[self.frame["arm"] == arm]
@@ -242,14 +265,20 @@ def load_runs(figure: str, profile: str = "paper") -> Runs:
         f"tags.{tracking.TAG_ARM}": "arm",
         f"tags.{tracking.TAG_SEED}": "seed",
         f"tags.{tracking.TAG_PROFILE}": "profile",
+        f"tags.{tracking.TAG_READING}": "reading",
     })
+    # runs from before readings existed carry no reading tag: their configs are not those
+    # of any reading now, so they are not rendered (re-run the figure)
+    frame = frame[frame["reading"].notna()] if "reading" in frame else frame.iloc[0:0]
+    if frame.empty:
+        raise NoRuns(figure, profile, store, {})
     frame["seed"] = frame["seed"].astype(int)
     counts = frame["profile"].value_counts().to_dict()
     frame = frame[frame["profile"] == profile]
     if frame.empty:
         raise NoRuns(figure, profile, store, {str(k): int(v) for k, v in counts.items()})
     frame = (frame.sort_values("start_time")
-             .drop_duplicates(subset=["arm", "seed"], keep="last")
+             .drop_duplicates(subset=["arm", "seed", "reading"], keep="last")
              .sort_values(["arm", "seed"]).reset_index(drop=True))
     return Runs(figure=figure, profile=profile, frame=frame, _client=client)
 
@@ -303,9 +332,31 @@ def experiment_modules() -> Dict[str, str]:
     return out
 
 
-def claims_frame(claims: Iterable[Claim], scale: str, runs: int) -> pd.DataFrame:
-    rows = [dict(dataclasses.asdict(c), scale=scale, runs=runs) for c in claims]
+def claims_frame(claims: Iterable[Claim], scale: str, runs: int, reading: str = PRIMARY) -> pd.DataFrame:
+    rows = [dict(dataclasses.asdict(c), scale=scale, runs=runs, reading=reading, primary=reading == PRIMARY)
+            for c in claims]
     return pd.DataFrame(rows, columns=CLAIM_COLUMNS)
+
+
+def experiment_of(figure: str) -> str:
+    """The experiment (conf/experiment/<name>.yaml) whose ``figure`` is ``figure``."""
+    import yaml
+
+    for path in sorted((REPO_ROOT / "conf" / "experiment").glob("*.yaml")):
+        if (yaml.safe_load(path.read_text()) or {}).get("figure") == figure:
+            return path.stem
+    raise LookupError(f"unknown figure {figure!r}")
+
+
+@dataclass
+class ReadingRender:
+    """One reading's part of a report: its runs, what its report returned, its claims."""
+
+    reading: str
+    runs: Runs
+    rendered: Rendered
+    claims: pd.DataFrame
+    unchanged: List[str]  # arms the reading leaves as in the primary reading
 
 
 def _cell(text) -> str:
@@ -419,25 +470,68 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     if figure not in modules:
         raise LookupError(f"unknown figure {figure!r} (known: {', '.join(modules)})")
     module = importlib.import_module(modules[figure])
-    runs = load_runs(figure, profile)
-    rendered: Rendered = module.report(runs)
-    missing = set(module.CLAIMS) - {c.claim_id for c in rendered.claims}
-    if missing:
-        raise AssertionError(f"{figure} report did not evaluate claims {sorted(missing)}")
+    every = load_runs(figure, profile)
+    parts = []
+    for reading in _rendered_readings(figure, every):
+        unchanged = _unchanged_arms(figure, every, reading)
+        runs = every.under(reading, unchanged)
+        rendered: Rendered = module.report(runs)
+        missing = set(module.CLAIMS) - {c.claim_id for c in rendered.claims}
+        if missing:
+            raise AssertionError(f"{figure} report did not evaluate claims {sorted(missing)}")
+        parts.append(ReadingRender(reading, runs, rendered, claims_frame(rendered.claims, profile, len(runs), reading),
+                                   unchanged))
+    if not parts or parts[0].reading != PRIMARY:
+        raise NoRuns(figure, f"{profile} primary-reading", tracking.tracking_uri(), {})
 
     target = Path(out_dir) / figure
     target.mkdir(parents=True, exist_ok=True)
-    rendered.figure.savefig(target / "figure.png", dpi=120, bbox_inches="tight")
-    plt.close(rendered.figure)
-    rendered.data.to_csv(target / "data.csv", index=False)
-    claims = claims_frame(rendered.claims, runs.profile, len(runs))
+    for old in target.glob("figure-*.png"):  # a reading rendered before and not now
+        old.unlink()
+    for part in parts:
+        name = "figure.png" if part.reading == PRIMARY else f"figure-{part.reading}.png"
+        part.rendered.figure.savefig(target / name, dpi=120, bbox_inches="tight")
+        plt.close(part.rendered.figure)
+    pd.concat([p.rendered.data.assign(reading=p.reading) for p in parts]).to_csv(target / "data.csv", index=False)
+    claims = pd.concat([p.claims for p in parts], ignore_index=True)
     claims.to_csv(target / "claims.csv", index=False)
-    (target / "README.md").write_text(_figure_readme(figure, module, runs, claims, rendered, target))
+    (target / "README.md").write_text(_figure_readme(figure, module, parts, claims, target))
     write_index(out_dir, scale=runs.profile)
     if log_to_mlflow:
-        _log_report_run(figure, target, runs)
-    log.info("rendered %s (%s, %d runs) to %s", figure, runs.profile, len(runs), target)
+        _log_report_run(figure, target, every)
+    log.info("rendered %s (%s, %d runs, readings %s) to %s", figure, every.profile, len(every),
+             ", ".join(p.reading for p in parts), target)
     return target
+
+
+def _rendered_readings(figure: str, runs: Runs) -> List[str]:
+    """The readings to render: the experiment's own (its sweep's), primary first, that have
+    runs; then any other reading found in the store."""
+    from sbrl.app import readings_of
+
+    declared = readings_of(experiment_of(figure))
+    found = runs.readings
+    return [r for r in declared if r in found] + [r for r in found if r not in declared]
+
+
+def _unchanged_arms(figure: str, runs: Runs, reading: str) -> List[str]:
+    """The arms of these runs that ``reading`` leaves as in the primary reading (their jobs
+    were skipped; the primary runs stand in for them)."""
+    from sbrl.app import reading_changes
+
+    if reading == PRIMARY:
+        return []
+    from sbrl.app import ConfigError
+
+    experiment = experiment_of(figure)
+    unchanged = []
+    for arm in runs.arms:
+        try:
+            if not reading_changes(experiment, arm, reading, runs.profile):
+                unchanged.append(arm)
+        except ConfigError:  # an arm that no longer exists: nothing stands in for it
+            continue
+    return unchanged
 
 
 def _catalogue_link(directory: Path) -> str:
@@ -463,8 +557,23 @@ def _repo_path(path: Path) -> str:
         return path.as_posix()
 
 
-def _figure_readme(figure: str, module, runs: Runs, claims: pd.DataFrame, rendered: Rendered,
-                   target: Path) -> str:
+def _claims_table(claims: pd.DataFrame) -> List[str]:
+    lines = ["| claim | dissertation | measured | verdict |", "|---|---|---|---|"]
+    for row in claims.itertuples(index=False):
+        lines.append(f"| {row.claim_id} | {_cell(row.dissertation)} | {_cell(row.measured)} | {_holds_text(row.holds)} |")
+    return lines
+
+
+def _claim_notes(claims: pd.DataFrame) -> List[str]:
+    notes = [(r.claim_id, r.note) for r in claims.itertuples(index=False) if isinstance(r.note, str) and r.note]
+    return [f"- **{cid}**: {note}" for cid, note in notes]
+
+
+def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.DataFrame, target: Path) -> str:
+    from sbrl.app import reading_text
+
+    primary = parts[0]
+    runs, rendered = primary.runs, primary.rendered
     if rendered.caption:
         caption = rendered.caption.strip()
     else:
@@ -475,20 +584,43 @@ def _figure_readme(figure: str, module, runs: Runs, claims: pd.DataFrame, render
     if runs.profile != "paper":
         scale += (f" A {runs.profile} report: tiny counts, the same code path; its verdicts test the harness, "
                   "not the dissertation (the paper-scale reports are in reports/).")
-    lines = [f"# {figure} — {caption}", "", "![figure](figure.png)", "", scale, "",
-             "| claim | dissertation | measured | verdict |", "|---|---|---|---|"]
-    for row in claims.itertuples(index=False):
-        lines.append(f"| {row.claim_id} | {_cell(row.dissertation)} | {_cell(row.measured)} | {_holds_text(row.holds)} |")
-    notes_by_claim = [(r.claim_id, r.note) for r in claims.itertuples(index=False) if r.note]
-    if notes_by_claim:
-        lines += ["", "## Notes on the claims", ""]
-        lines += [f"- **{cid}**: {note}" for cid, note in notes_by_claim]
+    others = parts[1:]
+    lines = [f"# {figure} — {caption}", "", "![figure](figure.png)", "", scale, ""]
+    if others:
+        lines += ["Verdicts under the **primary reading** of the text (`reading=primary`: every ambiguous sentence "
+                  "read as argued from the text, conf/reading/); the other readings are below.", ""]
+    lines += _claims_table(primary.claims)
+    notes = _claim_notes(primary.claims)
+    if notes:
+        lines += ["", "## Notes on the claims", ""] + notes
     if rendered.notes:
         lines += ["", rendered.notes.strip()]
+    if others:
+        names = [p.reading for p in parts]
+        lines += ["", "## Readings side by side", "",
+                  "Each ambiguous sentence the claims hang on is run under the primary reading and under each "
+                  "alternative (one sentence changed at a time; conf/reading/<name>.yaml quotes it).", "",
+                  "| claim | " + " | ".join(f"`{n}`" for n in names) + " |", "|---|" + "---|" * len(names)]
+        verdicts = {(r.claim_id, r.reading): _holds_text(None if pd.isna(r.holds) else r.holds)
+                    for r in claims.itertuples(index=False)}
+        for claim_id in primary.claims["claim_id"]:
+            lines.append(f"| {claim_id} | " + " | ".join(verdicts.get((claim_id, n), "—") for n in names) + " |")
+        for part in others:
+            kept = (f" Arms it leaves as they are (their primary runs stand in): {', '.join(part.unchanged)}."
+                    if part.unchanged else "")
+            lines += ["", f"### Reading `{part.reading}`", "", reading_text(part.reading), "",
+                      f"{len(part.runs)} runs ({', '.join(part.runs.arms)}).{kept}", "",
+                      f"![{part.reading}](figure-{part.reading}.png)", ""]
+            lines += _claims_table(part.claims)
+            notes = _claim_notes(part.claims)
+            if notes:
+                lines += [""] + notes
+            if part.rendered.notes:
+                lines += ["", part.rendered.notes.strip().replace("## These runs", "These runs:")]
     if rendered.paper_notes is not None and runs.profile == "paper":
         lines += ["", "## Notes on the paper runs", "", _paper_notes_origin(rendered.paper_notes, runs), "",
                   rendered.paper_notes.text.strip()]
-    lines += ["", "Data: [data.csv](data.csv) (what the figure plots), [claims.csv](claims.csv). "
+    lines += ["", "Data: [data.csv](data.csv) (what the figures plot, by reading), [claims.csv](claims.csv). "
               f"Claim definitions: [CATALOGUE.md]({_catalogue_link(target)}).",
               f"Re-render: `{rerender_command(figure, runs.profile, target.parent)}`.", ""]
     return "\n".join(lines)
@@ -541,13 +673,19 @@ def write_index(out_dir: Union[str, Path, None] = None, scale: Optional[str] = N
                  "these verdicts test the harness, not the dissertation; the paper-scale reports are in reports/. "
                  f"Claim ids C-<figure>-<name>, defined in {catalogue}. "
                  f"Regenerate with `make report PROFILE={scale}`.", ""]
-    lines += ["| figure | claim | dissertation | measured | verdict | scale | runs |",
-              "|---|---|---|---|---|---|---|"]
+    lines += ["Each claim is checked under the primary reading of the text (bold) and under every "
+              "alternative reading its figure runs (`reading` column; conf/reading/ quotes the sentence).", "",
+              "| figure | claim | reading | dissertation | measured | verdict | scale | runs |",
+              "|---|---|---|---|---|---|---|---|"]
     for frame in frames:
+        if "reading" not in frame:  # a claims.csv from before readings existed
+            frame = frame.assign(reading=PRIMARY)
         for row in frame.itertuples(index=False):
             holds = None if pd.isna(row.holds) else row.holds
-            lines.append(f"| [{row.figure}]({row.figure}/README.md) | {row.claim_id} | {_cell(row.dissertation)} | "
-                         f"{_cell(row.measured)} | {_holds_text(holds)} | {row.scale} | {row.runs} |")
+            reading = f"**{row.reading}**" if row.reading == PRIMARY else f"`{row.reading}`"
+            lines.append(f"| [{row.figure}]({row.figure}/README.md) | {row.claim_id} | {reading} | "
+                         f"{_cell(row.dissertation)} | {_cell(row.measured)} | {_holds_text(holds)} | {row.scale} | "
+                         f"{row.runs} |")
     index = out_dir / "README.md"
     out_dir.mkdir(parents=True, exist_ok=True)
     index.write_text("\n".join(lines) + "\n")

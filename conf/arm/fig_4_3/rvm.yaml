@@ -16,4 +16,4 @@ agent:
   filter_threshold: 1.5
   blend: union
   blend_c: 1.0
-  transfer: snapshot
+  transfer: accumulated

@@ -16,4 +16,4 @@ agent:
   filter_threshold: 0.5
   blend: union
   blend_c: 0.1
-  transfer: snapshot
+  transfer: accumulated
