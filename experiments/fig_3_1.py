@@ -24,14 +24,25 @@ CLAIMS = ("C-3.1-rv-order", "C-3.1-buffer-accuracy")
 ARMS = ("orvm", "borvm", "morvm")  # the figure's panels (a), (b), (c)
 PAPER_RVS = {"orvm": 8, "borvm": 24, "morvm": 41}
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 30 paper runs (3 arms × 10 seeds) of 2026-12-15 at commit ac8211a"
-PAPER_NOTES_COMMITS = ("ac8211a",)
-PAPER_NOTES = ("The ordering of the RV counts reproduces, their size does not: our online RVMs keep far "
-               "fewer RVs than the dissertation's 8, 24 and 41 (bottom right), at an accuracy close to "
-               "Tipping's batch RVM for boRVM and moRVM. Each partial_fit runs the fast marginal-likelihood "
-               "algorithm on the stored samples, which prunes redundant bases; the dissertation's "
-               "implementation evidently kept more of them (its buffer rule and stopping criterion are "
-               "not specified in enough detail to tell which step differs).")
+PAPER_NOTES_RUNS = ("the 90 paper runs (3 arms × 10 seeds × 3 readings) of 2026-12-15 at commit 727c4a0, and 90 "
+                    "runs of the primary reading with seeds 10-39")
+PAPER_NOTES_COMMITS = ("727c4a0",)
+PAPER_NOTES = """\
+- **The order of the RV counts is too close to call; their size does not reproduce.** Our
+  online RVMs end with 4.3 (oRVM), 4.8 (boRVM) and 12.5 (moRVM) RVs against the
+  dissertation's 8, 24 and 41. boRVM keeps only 0.5 RVs more than oRVM on average, and the
+  interval of that gap over the 10 seeds includes 0, so C-3.1-rv-order is inconclusive
+  (the estimate asked for about 33 seeds). With 30 extra seeds (40 per arm) the gap is 0.45
+  RVs [0, 0.9]: still not clear of 0; the two counts overlap (2-7 RVs each; boRVM keeps
+  more in 21 of the 40 seeds, as many in 9, fewer in 10). moRVM's lead is clear.
+- **Neither reading moves the counts**: a looser near-duplicate guard (4.2 / 4.8 / 12.1) or
+  up to 1000 iterations per sample (4.3 / 5.0 / 12.2; the 100-iteration bound stopped at
+  most 3% of the per-sample fits). Each update runs the fast marginal-likelihood algorithm
+  on the stored samples, which prunes redundant bases; the dissertation's implementation
+  evidently kept more of them, and its text does not say enough about its buffer rule and
+  stopping criterion to tell which step differs.
+- **boRVM fits better than oRVM under every reading** (RMS against the true curve 0.08 vs
+  0.18 under the primary reading)."""
 
 
 def relevance_vector_sets(fa) -> list:
@@ -139,27 +150,47 @@ def _draw_fit(ax, fit, label: str) -> None:
 
 
 def _claims(runs, arms):
-    from sbrl.report import Claim
+    from sbrl.report import Claim, Evidence
 
     final = runs.frame
-    mean_rv = {a: final[final.arm == a]["metrics.final_n_rv"].mean() for a in arms}
+
+    def per_run(arm, metric):
+        """The arm's runs' final value of ``metric`` (logged after the last sample), by seed."""
+        return final[final.arm == arm].set_index("seed")[f"metrics.{metric}"]
+
+    n = runs.param("data.n_samples", default="")
+    after = f"after all {n} samples" if n else "after the last sample"
     claims = []
     if all(a in arms for a in ARMS):
-        holds = bool(mean_rv["orvm"] < mean_rv["borvm"] < mean_rv["morvm"])
-        measured = ", ".join(f"{a} {mean_rv[a]:.1f}" for a in ARMS) + " (mean final #RV)"
+        rv = {a: per_run(a, "final_n_rv") for a in ARMS}
+        measured = ", ".join(f"{a} {rv[a].mean():.1f}" for a in ARMS) + " (mean final #RV)"
+        # "8, 24, 41" RVs (fig. 3.1): the claim is their order, oRVM < boRVM < moRVM, so both
+        # gaps must be positive (threshold > 0 in CATALOGUE.md); the counts themselves are
+        # far smaller here (the paper notes)
+        evidence = Evidence(
+            statistic=f"smaller of the two gaps in mean final #RV ({after}): "
+                      "boRVM − oRVM and moRVM − boRVM",
+            samples=(rv["orvm"], rv["borvm"], rv["morvm"]),
+            fn=lambda o, b, m: min(b.mean() - o.mean(), m.mean() - b.mean()))
+        claims.append(Claim("C-3.1-rv-order", "#RV oRVM < boRVM < moRVM (8, 24, 41)", measured,
+                            note="the order is checked, not the dissertation's counts", evidence=evidence))
     else:
-        holds, measured = None, "needs all three arms"
-    claims.append(Claim("C-3.1-rv-order", "#RV oRVM < boRVM < moRVM (8, 24, 41)", measured, holds))
+        claims.append(Claim("C-3.1-rv-order", "#RV oRVM < boRVM < moRVM (8, 24, 41)", "needs all three arms"))
 
     if "orvm" in arms and "borvm" in arms:
-        o = final[final.arm == "orvm"].set_index("seed")["metrics.final_rms"]
-        b = final[final.arm == "borvm"].set_index("seed")["metrics.final_rms"]
+        o, b = per_run("orvm", "final_rms"), per_run("borvm", "final_rms")
         common = o.index.intersection(b.index)
         wins = int((b[common] < o[common]).sum())
-        holds = bool(b.mean() < o.mean())
         measured = (f"RMS boRVM {b.mean():.4f} vs oRVM {o.mean():.4f} (mean); "
                     f"boRVM lower in {wins}/{len(common)} seeds")
+        # the oRVM's fit is "a bit away from the true value", the boRVM's an "improved
+        # regression curve" (pp. 38-39): any reduction of the error (threshold > 0)
+        evidence = Evidence(
+            statistic=f"mean final RMS error against the true curve ({after}), oRVM − boRVM",
+            samples=(o, b), fn=lambda o, b: o.mean() - b.mean())
+        claims.append(Claim("C-3.1-buffer-accuracy", "boRVM (l = 25) fits better than oRVM", measured,
+                            evidence=evidence))
     else:
-        holds, measured = None, "needs the oRVM and boRVM arms"
-    claims.append(Claim("C-3.1-buffer-accuracy", "boRVM (l = 25) fits better than oRVM", measured, holds))
+        claims.append(Claim("C-3.1-buffer-accuracy", "boRVM (l = 25) fits better than oRVM",
+                            "needs the oRVM and boRVM arms"))
     return claims

@@ -9,11 +9,12 @@ dissertation's transition equation reads: a start or an exploratory step into an
 start is below 1; every curve is therefore shown relative to that optimum (dynamic
 programming over the transition table, logged by each run as ``optimal_reward``).
 
-Criteria (stated in the claims): a size **converges to an almost optimal policy** when the
-greedy policy's reward per step, averaged over the greedy evaluations of the last W = 50
-episodes and over the runs, is at least 90% of the optimum. Oscillation is measured as the
-within-run std of the learning episodes' reward (relative to the optimum) over the same
-window.
+Criteria (the statistics of the claims): a run's **late greedy reward** is the greedy
+policy's reward per step relative to the optimum, averaged over the greedy evaluations of
+the last W = 50 episodes. A size **converges to an almost optimal policy** when the mean of
+its runs' late greedy rewards is at least the threshold of C-3.3-small-learn in
+CATALOGUE.md (90% of the optimum: :func:`almost`). Oscillation is measured as the within-run
+std of the learning episodes' reward (relative to the optimum) over the same window.
 
 Kernel width. The dissertation gives none for the chain. Primary reading: a width fixed in
 states (γ_k = 30 on inputs scaled as on the 21-state chain, neighbouring states k = 0.41 at
@@ -41,7 +42,6 @@ CLAIMS = ("C-3.3-small-learn", "C-3.3-large-oscillates")
 ARMS = ("n11", "n21", "n41", "n101")
 PAPER_SIZE = {11: 10, 21: 20, 41: 40, 101: 100}
 COLOR = {11: "C0", 21: "C1", 41: "C2", 101: "C3"}
-ALMOST = 0.9  # "almost optimal": at least 90% of the optimal mean reward per step
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
 PAPER_NOTES_RUNS = "the paper runs of 2026-12-15 (4 sizes × 10 seeds under each reading)"
 PAPER_NOTES = (
@@ -50,6 +50,14 @@ PAPER_NOTES = (
     "(conf/reading/chain_kernel_relative.yaml). Compare the readings side by side above.")
 
 run = run_online_job
+
+
+def almost() -> float:
+    """ "Almost optimal": the share of the optimal reward per step a greedy policy must earn,
+    the threshold of C-3.3-small-learn in CATALOGUE.md (>= 0.9)."""
+    from sbrl.report.verdicts import thresholds
+
+    return thresholds()["C-3.3-small-learn"].value
 
 
 def size_of(arm: str) -> int:
@@ -67,6 +75,7 @@ def arm_stats(history, arms):
     online = curves_by_arm(learning, "reward")
     greedy = curves_by_arm(learning, "greedy_reward")
     n_rv = curves_by_arm(learning, "n_rv")
+    level = almost()
     stats = {}
     for arm in arms:
         optimal = logged_constant(history[history.arm == arm], "optimal_reward") or 1.0
@@ -76,10 +85,12 @@ def arm_stats(history, arms):
         g_steps, g_values = greedy[arm]
         late = g_steps > steps[-1] - w
         s["greedy"] = late_stats(g_values[:, late] / optimal, int(late.sum())) if late.any() else None
+        # each run's late greedy reward / optimum: the per-run values the claims are decided on
+        s["greedy_runs"] = g_values[:, late].mean(axis=1) / optimal if late.any() else None
         # share of the late greedy evaluations (all runs) that are almost optimal: a size that
         # fails with a high share oscillates around the optimum, with a low share it is stuck
-        s["share_almost"] = float(np.mean(g_values[:, late] / optimal >= ALMOST)) if late.any() else None
-        s["converged"] = bool(s["greedy"] is not None and s["greedy"]["mean"] >= ALMOST)
+        s["share_almost"] = float(np.mean(g_values[:, late] / optimal >= level)) if late.any() else None
+        s["converged"] = bool(s["greedy"] is not None and s["greedy"]["mean"] >= level)
         s["late_rv"] = float(n_rv[arm][1][:, -w:].mean())
         stats[arm] = s
     return stats, online, greedy
@@ -117,7 +128,7 @@ def report(runs):
         for arm in group:
             steps, values = greedy[arm]
             plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm), color=COLOR.get(size_of(arm)))
-        ax.axhline(ALMOST, color="k", linestyle=":", linewidth=0.8, label=f"{ALMOST:.0%} of optimum")
+        ax.axhline(almost(), color="k", linestyle=":", linewidth=0.8, label=f"{almost():.0%} of optimum")
         ax.set_xlabel("episode")
         ax.set_ylabel("greedy policy: reward per step / optimum")
         ax.set_title(title, fontsize=9)
@@ -162,41 +173,55 @@ def _fmt(arm, s):
 
 
 def _claims(stats):
-    from sbrl.report import Claim
+    from sbrl.report import Claim, Evidence, counted
 
     w = next(iter(stats.values()))["window"] if stats else 0
-    rule = (f"converged = greedy reward per step over the last {w} episodes, mean of runs, "
-            f">= {ALMOST:.0%} of the DP optimum; ± = within-run std of the online reward / optimum (oscillation)")
-    small = [a for a in ("n11", "n21", "n41") if a in stats]
+    late = (f"late greedy reward = a run's greedy reward per step / DP optimum, mean over the evaluations of "
+            f"its last {counted(w, 'episode')}")
+    legend = "± = within-run std of the online reward / optimum (oscillation)"
+    small = ("n11", "n21", "n41")  # the dissertation's 10, 20 and 40 states
     claims = []
-    if small:
-        ok = all(stats[a]["converged"] for a in small)
-        note = rule
-        if not ok:
-            note += "; fails for " + ", ".join(
+    if all(a in stats and stats[a]["greedy_runs"] is not None for a in small):
+        # "up to 40, it learns well and converges to an almost optimal policy" (pp. 44-45):
+        # every size up to 40 states, so the worst of them, reaches almost optimal
+        # (threshold >= 0.9 of the optimum in CATALOGUE.md)
+        evidence = Evidence(
+            statistic=(f"smallest over {', '.join(str(size_of(a)) for a in small)} states of the mean over runs of "
+                       f"the late greedy reward ({late})"),
+            samples=tuple(stats[a]["greedy_runs"] for a in small),
+            fn=lambda *sizes: min(g.mean() for g in sizes))
+        note = legend
+        below = [a for a in small if not stats[a]["converged"]]
+        if below:
+            note += f"; below {almost():.0%}: " + ", ".join(
                 f"{size_of(a)} states ({_pct(stats[a]['share_almost'])} of its late greedy evaluations almost optimal)"
-                for a in small if not stats[a]["converged"])
-            if any(stats[a]["late_rv"] < 5 for a in small if not stats[a]["converged"]):
+                for a in below)
+            if any(stats[a]["late_rv"] < 5 for a in below):
                 note += " (late mean #RV " + ", ".join(f"{stats[a]['late_rv']:.1f}" for a in small) + \
                         ": the online RVM loses its RVs; see the notes)"
         claims.append(Claim("C-3.3-small-learn", "sizes <= 40 converge to an almost optimal policy",
-                            "; ".join(_fmt(a, stats[a]) for a in small), ok, note=note))
+                            "; ".join(_fmt(a, stats[a]) for a in small), note=note, evidence=evidence))
     else:
         claims.append(Claim("C-3.3-small-learn", "sizes <= 40 converge to an almost optimal policy",
-                            "needs the n11, n21 or n41 arms", None))
-    if "n101" in stats:
+                            "needs the n11, n21 and n41 arms with greedy evaluations"))
+    if "n101" in stats and stats["n101"]["greedy_runs"] is not None:
         s = stats["n101"]
-        note = rule
+        note = legend
         qr = s.get("q_range")
         if qr and qr["outside"] > 0.5:
-            note += (f"; it does not converge because the TD fit diverges: in {qr['outside']:.0%} of the runs the final Q "
+            note += (f"; the TD fit diverges: in {qr['outside']:.0%} of the runs the final Q "
                      f"leaves the feasible [0, {qr['bound']:.0f}] (median max abs(Q) {qr['max_abs']:.3g}), not an "
                      "oscillation around a good policy (notes)")
+        # "not all states are explored so it oscillates" (p. 45): the 100-state chain does not
+        # converge, its late greedy reward stays below almost optimal (threshold < 0.9 in
+        # CATALOGUE.md, the level of C-3.3-small-learn); the oscillation itself is shown (±)
+        evidence = Evidence(statistic=f"mean over runs of the 101-state chain's late greedy reward ({late})",
+                            samples=(s["greedy_runs"],), fn=np.mean)
         claims.append(Claim("C-3.3-large-oscillates", "size 100 does not converge (oscillates) within 500 episodes",
-                            _fmt("n101", s), not s["converged"], note=note))
+                            _fmt("n101", s), note=note, evidence=evidence))
     else:
         claims.append(Claim("C-3.3-large-oscillates", "size 100 does not converge within 500 episodes",
-                            "needs the n101 arm", None))
+                            "needs the n101 arm with greedy evaluations"))
     return claims
 
 
@@ -226,7 +251,7 @@ def _notes(stats, runs):
                     + (f"{g['mean']:.3f}, {g['min_run']:.3f}" if g else "–")
                     + f" | {_pct(s['share_almost'])}"
                     + f" | {s['online']['mean']:.3f} ± {s['online']['within']:.3f} | {s['late_rv']:.1f} |")
-    rows += ["", f"A greedy evaluation is almost optimal at >= {ALMOST:.0%} of the optimum; the share is over the "
+    rows += ["", f"A greedy evaluation is almost optimal at >= {almost():.0%} of the optimum; the share is over the "
              "late evaluations of all runs. A size that fails with a high share oscillates around the optimal policy; "
              "with a low share it is stuck away from it.",
              "", "Under the primary reading the width is fixed in states (the same k(neighbour states) at every size); "

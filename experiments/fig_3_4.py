@@ -10,12 +10,15 @@ reward per step, mean of the runs with a ±1 std band.
 "Good policy" has no number in the text. Ours: the greedy policy (evaluated every 10
 episodes from 10 fixed start states) earns at least 80% of the reward per step of a
 near-optimal reference, the best switching-line controller a = −sign(x + c v) over a grid of
-c, on the same start states (each run logs it as ``reference_reward``).
+c, on the same start states (each run logs it as ``reference_reward``). The 80% is the
+threshold of C-3.4-morvm-learns in CATALOGUE.md (:func:`good`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from sbrl.report.verdicts import margins
 
 from experiments._online import (
     final_q_range,
@@ -33,10 +36,19 @@ ARMS = ("morvm_egreedy", "morvm_softmax", "gptd")
 LABELS = {"morvm_egreedy": "moRVM-RL, ε-greedy", "morvm_softmax": "moRVM-RL, softmax", "gptd": "online GPTD"}
 PAPER_RVS = {"morvm_egreedy": (19.6, 14, 25), "morvm_softmax": (17.5, 8, 28)}  # mean, min, max
 PAPER_GPTD_BASES = (41, 45)
-GOOD = 0.8          # "good policy": greedy reward >= 80% of the reference controller's
+# "keeps 41-45 bases" (pp. 47-48) is read as a final dictionary within ±25% of that range
+BASES_SLACK = 0.25
 BY_EPISODE = 200    # "within 200 episodes"
 
 run = run_online_job
+
+
+def good() -> float:
+    """ "Good policy": the share of the reference controller's reward per step a greedy policy
+    must earn, the threshold of C-3.4-morvm-learns in CATALOGUE.md (>= 0.8)."""
+    from sbrl.report.verdicts import thresholds
+
+    return thresholds()["C-3.4-morvm-learns"].value
 
 
 def _window_mean(steps, values, lo, hi):
@@ -61,12 +73,16 @@ def arm_stats(history, arms):
         g_steps, g_values = greedy.get(arm, (np.zeros(0), np.zeros((values.shape[0], 0))))
         early = _window_mean(g_steps, g_values, by - w, by)
         late = _window_mean(g_steps, g_values, n - w, n)
+        # per run, the greedy reward / reference over the evaluations by episode ``by`` and at the end
+        s["greedy_by_runs"] = None if early is None else early / ref
+        s["greedy_late_runs"] = None if late is None else late / ref
         s["greedy_by"] = None if early is None else float(early.mean() / ref)
         s["greedy_late"] = None if late is None else float(late.mean() / ref)
         s["online_by"] = float(_window_mean(steps, values, by - w, by).mean() / ref)
         s["online_late"] = late_stats(values / ref, w)
         b_steps, b_values = bases[arm]
         per_run = b_values.mean(axis=1)  # bases used during training, per run
+        s["bases_runs"], s["bases_final_runs"] = per_run, b_values[:, -1]
         s["bases_mean"], s["bases_min"], s["bases_max"] = float(per_run.mean()), float(per_run.min()), float(per_run.max())
         s["bases_final"] = float(b_values[:, -1].mean())
         stats[arm] = s
@@ -99,8 +115,8 @@ def report(runs):
         if arm in greedy:
             plot_band(ax, *greedy[arm], label=LABELS[arm])
     if arms:
-        ax.axhline(GOOD * stats[arms[0]]["reference"], color="k", linestyle=":", linewidth=0.8,
-                   label=f"{GOOD:.0%} of reference")
+        ax.axhline(good() * stats[arms[0]]["reference"], color="k", linestyle=":", linewidth=0.8,
+                   label=f"{good():.0%} of reference")
     ax.set_xlabel("episode")
     ax.set_ylabel("greedy policy: reward per step (95% band)")
     ax.set_ylim(-0.05, 1.05)
@@ -142,52 +158,82 @@ def _gptd_range(stats) -> str:
     return f" GPTD's final Q leaves it in {qr['outside']:.0%} of the runs."
 
 
+def _episodes(first: int, last: int) -> str:
+    """``episodes 151-200`` (``episode 3`` for one)."""
+    return f"episode {last}" if first >= last else f"episodes {first}-{last}"
+
+
 def _claims(stats):
-    from sbrl.report import Claim
+    from sbrl.report import Claim, Evidence, counted
 
     claims = []
-    morvm = [a for a in ("morvm_egreedy", "morvm_softmax") if a in stats]
-    if morvm:
-        by, w = stats[morvm[0]]["by"], stats[morvm[0]]["window"]
-        ok = all(stats[a]["greedy_by"] is not None and stats[a]["greedy_by"] >= GOOD for a in morvm)
+    level = good()
+    if all(a in stats for a in MORVM) and all(stats[a]["greedy_by_runs"] is not None for a in MORVM):
+        by, w = stats[MORVM[0]]["by"], stats[MORVM[0]]["window"]
         measured = "; ".join(f"{LABELS[a]}: greedy {_pct(stats[a]['greedy_by'])}, online {_pct(stats[a]['online_by'])} "
-                             f"of the reference" for a in morvm)
-        note = (f"good = greedy reward per step, mean over runs and the evaluations of episodes {by - w + 1}-{by}, "
-                f">= {GOOD:.0%} of the best switching-line controller's ({stats[morvm[0]]['reference']:.3f} per step)")
-        if not ok:
-            diverged = [a for a in morvm if stats[a].get("q_range") and stats[a]["q_range"]["outside"] > 0.5]
-            if diverged:
-                note += "; fails: the TD fit diverges (" + "; ".join(
-                    f"{LABELS[a]}: final Q outside the feasible [0, {stats[a]['q_range']['bound']:.0f}] in "
-                    f"{stats[a]['q_range']['outside']:.0%} of runs, median max abs(Q) {stats[a]['q_range']['max_abs']:.3g}"
-                    for a in diverged) + "; notes)"
-            else:
-                note += "; fails: see the per-arm table and the pilots in the notes"
+                             f"of the reference" for a in MORVM)
+        # "learns good policies within 200 episodes" (p. 46), with both selections: the worse
+        # of the two reaches a good policy, >= 80% of the reference (threshold in CATALOGUE.md)
+        evidence = Evidence(
+            statistic=(f"smaller over ε-greedy and softmax of the mean over runs of the greedy reward per step / "
+                       f"the reference's ({stats[MORVM[0]]['reference']:.3f}), per run the mean over the "
+                       f"evaluations of {_episodes(by - w + 1, by)}"),
+            samples=tuple(stats[a]["greedy_by_runs"] for a in MORVM),
+            fn=lambda e, s: min(e.mean(), s.mean()))
+        note = "reference = the best switching-line controller a = −sign(x + c v) on the same start states"
+        below = [a for a in MORVM if stats[a]["greedy_by"] < level]
+        diverged = [a for a in below if stats[a].get("q_range") and stats[a]["q_range"]["outside"] > 0.5]
+        if diverged:
+            note += f"; below {level:.0%}, the TD fit diverges (" + "; ".join(
+                f"{LABELS[a]}: final Q outside the feasible [0, {stats[a]['q_range']['bound']:.0f}] in "
+                f"{stats[a]['q_range']['outside']:.0%} of runs, median max abs(Q) {stats[a]['q_range']['max_abs']:.3g}"
+                for a in diverged) + "; notes)"
+        elif below:
+            note += f"; below {level:.0%}: see the per-arm table and the pilots in the notes"
         claims.append(Claim("C-3.4-morvm-learns", "moRVM-RL reaches a good policy within 200 episodes (both selections)",
-                            measured, ok, note=note))
-        in_range = all(PAPER_RVS[a][1] <= stats[a]["bases_mean"] <= PAPER_RVS[a][2] for a in morvm)
+                            measured, note=note, evidence=evidence))
+    else:
+        claims.append(Claim("C-3.4-morvm-learns", "moRVM-RL reaches a good policy within 200 episodes (both selections)",
+                            "needs both moRVM arms with greedy evaluations by episode 200"))
+    sparse = "moRVM uses about 20 RVs (ε-greedy 19.6, 14–25; softmax 17.5, 8–28)"
+    if all(a in stats for a in MORVM):
         measured = "; ".join(f"{LABELS[a]}: mean {stats[a]['bases_mean']:.1f} (per-run means {stats[a]['bases_min']:.0f}–"
-                             f"{stats[a]['bases_max']:.0f}; final {stats[a]['bases_final']:.1f})" for a in morvm)
-        claims.append(Claim("C-3.4-sparse", "moRVM uses about 20 RVs (ε-greedy 19.6, 14–25; softmax 17.5, 8–28)",
-                            measured, in_range,
-                            note="holds = each arm's mean number of RVs during training (per-run mean over episodes, "
-                                 "mean of runs) lies inside the dissertation's min–max range for that selection"))
+                             f"{stats[a]['bases_max']:.0f}; final {stats[a]['bases_final']:.1f})" for a in MORVM)
+        (e_lo, e_hi), (s_lo, s_hi) = (PAPER_RVS[a][1:] for a in MORVM)
+        # "19.6 (14-25)" and "17.5 (8-28)" RVs (fig. 3.4, p. 48): each selection's mean count
+        # lies inside the dissertation's min-max range for it, every margin >= 0 (threshold)
+        evidence = Evidence(
+            statistic=(f"smallest margin, in RVs, of the mean over runs of the RVs during training (per run the mean "
+                       f"over episodes, all outputs) inside the dissertation's range: ε-greedy [{e_lo}, {e_hi}], "
+                       f"softmax [{s_lo}, {s_hi}]"),
+            samples=(stats["morvm_egreedy"]["bases_runs"], stats["morvm_softmax"]["bases_runs"]),
+            fn=lambda e, s: margins((e.mean(), ">=", e_lo), (e.mean(), "<=", e_hi),
+                                    (s.mean(), ">=", s_lo), (s.mean(), "<=", s_hi)))
+        claims.append(Claim("C-3.4-sparse", sparse, measured, evidence=evidence))
     else:
-        for cid in ("C-3.4-morvm-learns", "C-3.4-sparse"):
-            claims.append(Claim(cid, "", "needs the moRVM arms", None))
-    if "gptd" in stats:
+        claims.append(Claim("C-3.4-sparse", sparse, "needs both moRVM arms"))
+    if "gptd" in stats and stats["gptd"]["greedy_late_runs"] is not None:
         s = stats["gptd"]
-        learned = s["greedy_late"] is not None and s["greedy_late"] >= GOOD
         lo, hi = PAPER_GPTD_BASES
-        count_ok = 0.75 * lo <= s["bases_final"] <= 1.25 * hi
-        measured = (f"greedy {_pct(s['greedy_late'])} of the reference over the last {s['window']} episodes; "
+        measured = (f"greedy {_pct(s['greedy_late'])} of the reference over the last {counted(s['window'], 'episode')}; "
                     f"{s['bases_final']:.1f} bases at the end (training mean per run {s['bases_min']:.0f}–{s['bases_max']:.0f})")
+        # "unsuccessful learning" and "41-45 bases" (pp. 47-48): the greedy reward at the end stays
+        # below a good policy's and the final dictionary within ±25% of 41-45; the margins are
+        # made unitless (a share of the reference; a ratio to 41 or 45), all > 0 (threshold).
+        # A run's greedy reward and its dictionary size are one row of GPTD's stratum.
+        evidence = Evidence(
+            statistic=(f"smallest margin of: {level:.0%} − mean over runs of the greedy reward / reference over the last "
+                       f"{counted(s['window'], 'episode')}; mean final dictionary size / {lo} − {1 - BASES_SLACK:g}; "
+                       f"{1 + BASES_SLACK:g} − mean final dictionary size / {hi}"),
+            samples=(np.column_stack([s["greedy_late_runs"], s["bases_final_runs"]]),),
+            fn=lambda r: margins((r[:, 0].mean(), "<", level), (r[:, 1].mean() / lo, ">=", 1 - BASES_SLACK),
+                                 (r[:, 1].mean() / hi, "<=", 1 + BASES_SLACK)))
         claims.append(Claim("C-3.4-gptd-fails", "online GPTD does not learn in 500 episodes, keeps 41–45 bases",
-                            measured, bool(not learned and count_ok),
-                            note=f"holds = greedy reward below {GOOD:.0%} of the reference at the end and the final "
-                                 f"dictionary within ±25% of 41–45 ({0.75 * lo:.0f}–{1.25 * hi:.0f})"))
+                            measured, evidence=evidence,
+                            note=f"bases within ±{BASES_SLACK:.0%} of 41–45: "
+                                 f"{(1 - BASES_SLACK) * lo:.0f}–{(1 + BASES_SLACK) * hi:.0f}"))
     else:
-        claims.append(Claim("C-3.4-gptd-fails", "online GPTD does not learn", "needs the gptd arm", None))
+        claims.append(Claim("C-3.4-gptd-fails", "online GPTD does not learn", "needs the gptd arm"))
     return claims
 
 

@@ -3,7 +3,12 @@
 Every arm learns for 200 minibatches of 1000 samples; after each, greedy episodes of its
 current Q from 10 fixed start states (the same for every arm and run) measure the steps to
 the goal (1000 when it never gets there). The curves are the mean over 10 runs with a 95%
-bootstrap band. "At the end" and "late phase" mean the last 10 and the last 50 minibatches.
+bootstrap band and, dashed, the interquartile mean: the cap at 1000 makes the steps skewed
+over runs (a run whose policy fails from some start state pays 1000 steps for it).
+
+"At the end" and "late phase" mean the last 10 and the last 50 minibatches. Each claim is
+decided by a statistic over each run's value of that window (its mean steps, or the std of
+its steps), compared across arms with a 95% interval over seeds (sbrl.report.verdicts).
 """
 
 from __future__ import annotations
@@ -16,21 +21,41 @@ CLAIMS = ("C-4.3-rvm-fewest-steps", "C-4.3-nn-oscillates", "C-4.3-gptd-stable-sl
 LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
 COLORS = {"rvm": "tab:blue", "nn": "tab:orange", "gptd": "tab:green"}
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 30 paper runs (3 arms × 10 seeds) of 2026-12-12 whose report was committed in 5f41f06"
+PAPER_NOTES_RUNS = "the 70 paper runs (3 arms × 10 seeds, and the readings' RVM-RL and NN runs) of 2026-12-15"
+PAPER_NOTES_COMMITS = ("727c4a0",)
 PAPER_NOTES = """\
-- **RVM-RL oscillates; neural fitted Q does not.** With c = 1 (section 4.2.1) the target FA
-  is replaced by every accepted minibatch RVM, so each greedy evaluation follows an RVM fitted
-  to one minibatch plus ~20 transferred RVs. Most minibatches give a policy that reaches the
-  goal in 70-90 steps from all ten start states, but now and then one (often a minibatch
-  dominated by a long unsuccessful stretch, whose Bellman targets vary little and so pass the
-  RMSE filter easily) breaks the policy for a start state, which then costs 1000 steps: the
-  late-phase std of RVM-RL comes from these single-minibatch collapses. The warm-started
-  network changes a little per minibatch and settles near the optimum. This is the opposite
-  of the dissertation's description (NN oscillating, RVM-RL stable).
-- **GPTD stays slow.** With the published γ_k = 0.01 the kernel is nearly constant over the
-  normalised state-action box; the ALD dictionary (ν = 0.1) keeps 3-4 bases, Q is almost
-  linear in (s, a), and its greedy policy reaches the goal from some start states only.
-- **Sparsity.** RVM-RL keeps about 20 RVs (the dissertation: 11.5 on average, Table 4.1).
+- **The transfer reading decides RVM-RL's curve.** Transferring the accumulated snapshot
+  memory (the primary reading of "X_transfer are the accumulated snapshot samples": 187
+  transitions at the end, 46% of them kept as RVs by each fit) brings RVM-RL to 80.8 steps
+  over the last 10 minibatches, level with neural fitted Q (75.7): the difference,
+  −5 [−15, 5] steps, is inconclusive at 10 seeds (the estimate asks for ~44). With the latest
+  RVM's RVs only (`transfer_latest`, what this project ran before) RVM-RL ends at 255 steps
+  and the claim fails clearly. GPTD stays at 623 steps.
+- **Nobody is stable.** Late in the run (last 50 minibatches) 5 of 10 RVM-RL runs and 7 of
+  10 NN runs have an evaluation above twice their late median (a policy that breaks for some
+  start states and recovers); NN's within-run std (23.2) is RVM-RL's (21.1) within noise, so
+  "NN oscillates while RVM-RL converges stably" is not borne out: inconclusive. The
+  scale-free RMSE filter (`tau_relative`) accepts fits the absolute τ rejects and makes
+  RVM-RL vary far more (late std 117): the claim then fails.
+- **The RMSE filter froze 4 of 10 runs** for at least their last 10 minibatches (77% of the
+  fits accepted); 98% of the fits stop at the dissertation's 100-iteration cap; the mean
+  Bellman target falls from −5.2 to −23.7 as Q grows, which is what an absolute τ meets.
+- **`target_last_rvm` coincides with the primary reading here**: with c = 1 the target FA
+  is the last accepted RVM, so the two readings differ only by rounding (the expansion's
+  compiled sum vs the RVM's prediction); their runs still drift apart (80.3 vs 80.8 steps),
+  a measure of how sensitive one run is to a last-digit change.
+- **Re-initialising the network every minibatch** (`nn_reinit`) leaves NN far from the goal
+  (687 steps at the end, late std 318): all three claims then hold, but only because NN
+  no longer learns; with 20 SCG iterations per minibatch a fresh network cannot fit the
+  targets, which supports the primary reading (a warm-started network).
+- **GPTD**: with the published γ_k = 0.01 the kernel is nearly constant over the
+  normalised inputs; the dictionary keeps 3-4 bases and the policy reaches the goal from some
+  start states only. It is slower than RVM-RL in 9 of 10 runs; its late std (14.7) is below
+  NN's, but not clearly (the stable-slower claim is inconclusive on that margin).
+- **Sparsity**: the target FA (with c = 1, the last accepted minibatch RVM) ends with 91
+  RVs (76-119) under the primary reading, most of them accumulated snapshot transitions it
+  kept as bases; with the latest RVM's RVs only it keeps about 20. The dissertation's RVM-RL
+  keeps 11.5 on average (Table 4.1).
 """
 END, LATE = 10, 50  # minibatches averaged for "at the end"; window of the late phase
 
@@ -38,14 +63,67 @@ run = run_minibatch_job
 
 
 def late_statistics(curves, end: int = END, late: int = LATE):
-    """Per arm: mean steps over the last ``end`` minibatches (mean over runs) and the late
-    variation, the within-run std over the last ``late`` minibatches (mean over runs)."""
+    """Per arm, each run's ``final`` (its mean steps over the last ``end`` minibatches) and
+    ``variation`` (its within-run std of the steps over the last ``late`` minibatches), as
+    arrays over runs; ``final_mean`` and ``variation_mean`` are their means over runs."""
     stats = {}
     for arm, (steps, values) in curves.items():
-        stats[arm] = {"final": float(values[:, -end:].mean()),
-                      "variation": float(values[:, -late:].std(axis=1).mean()),
-                      "runs": values.shape[0]}
+        final, variation = values[:, -end:].mean(axis=1), values[:, -late:].std(axis=1)
+        stats[arm] = {"final": final, "variation": variation, "final_mean": float(final.mean()),
+                      "variation_mean": float(variation.mean()), "runs": values.shape[0]}
     return stats
+
+
+def runs_where(mask) -> str:
+    """``"7 of 10"``: how many runs a per-run boolean array marks."""
+    mask = np.asarray(mask, dtype=bool)
+    return f"{int(mask.sum())} of {len(mask)}"
+
+
+SPIKE = 2.0   # a late evaluation above SPIKE × the run's late median steps is a collapse
+JITTER = 0.05  # a late within-run std above JITTER × the run's late mean steps is oscillation
+KINDS = ("frozen", "collapsing", "oscillating", "steady")
+
+
+def late_behaviour(values, accepted=None, late: int = LATE):
+    """Each run's late phase (its last ``late`` minibatches of ``values``, runs × steps of
+    steps-to-goal), in one of :data:`KINDS`, checked in that order:
+
+    - ``frozen``: RVM-RL's filter rejected every fit of the window (``accepted``, runs × steps
+      of the 0/1 metric, given for RVM-RL only), so its policy did not change;
+    - ``collapsing``: some late evaluation above :data:`SPIKE` × the run's late median
+      (a policy that breaks for some start states, then recovers or not);
+    - ``oscillating``: late within-run std above :data:`JITTER` × its late mean;
+    - ``steady``: the rest."""
+    import numpy as np
+
+    window = values[:, -late:]
+    kinds = []
+    for i, row in enumerate(window):
+        median = float(np.median(row))
+        if accepted is not None and not (accepted[i, -late:] > 0.5).any():
+            kinds.append("frozen")
+        elif row.max() > SPIKE * median:
+            kinds.append("collapsing")
+        elif row.std() > JITTER * row.mean():
+            kinds.append("oscillating")
+        else:
+            kinds.append("steady")
+    return kinds
+
+
+def behaviour_counts(kinds) -> str:
+    """``frozen 4, collapsing 3, steady 3 (of 10 runs)``."""
+    counts = [(k, sum(1 for x in kinds if x == k)) for k in KINDS]
+    return ", ".join(f"{k} {n}" for k, n in counts if n) + f" (of {len(kinds)} runs)"
+
+
+def plot_iqm(ax, steps, values, label: str, color=None) -> None:
+    """The interquartile mean over runs (axis 0 of ``values``: the mean of the middle half
+    of the runs at each step) as a dashed line: robust where a few runs are far off."""
+    from scipy.stats import trim_mean
+
+    ax.plot(steps, trim_mean(values, 0.25, axis=0), color=color, linestyle="--", linewidth=1, label=label)
 
 
 def minibatch_xlabel(runs) -> str:
@@ -70,7 +148,37 @@ def filter_notes(accepted, frozen_after: int = 10) -> str:
             f"(their policy frozen).")
 
 
-def protocol_notes(runs, curves, bases, arms, accepted=None) -> str:
+#: The per-minibatch diagnostics of RVM-RL's fits that the notes summarise (sbrl.agents.fitted_q).
+FIT_KEYS = ["transferred", "transferred_kept", "converged", "target_mean"]
+
+
+def fit_notes(history, arm: str = "rvm") -> str:
+    """RVM-RL's fits in these runs, from the per-minibatch metrics of :data:`FIT_KEYS`: the
+    share of transferred RVs that stay RVs of the next fit, the share of fits the iteration
+    cap stopped, and the mean Bellman target early and late ("" if not logged)."""
+    import numpy as np
+
+    from sbrl.report import curves_by_arm
+
+    rows = []
+    got = {k: curves_by_arm(history, k).get(arm) for k in FIT_KEYS}
+    if got["transferred"] is not None and got["transferred_kept"] is not None:
+        sent, kept = got["transferred"][1], got["transferred_kept"][1]
+        rows.append(f"transferred RVs that stay RVs of the next fit: {100 * kept.sum() / max(sent.sum(), 1):.0f}% "
+                    f"(snapshot memory at the end: {sent[:, -1].mean():.0f} transitions, mean over runs)")
+    if got["converged"] is not None:
+        capped = 1.0 - got["converged"][1]
+        rows.append(f"fits stopped by the iteration cap: {100 * capped.mean():.0f}% (runs {100 * capped.mean(axis=1).min():.0f}"
+                    f"–{100 * capped.mean(axis=1).max():.0f}%)")
+    if got["target_mean"] is not None:
+        y = got["target_mean"][1]
+        k = min(10, y.shape[1])
+        rows.append(f"mean Bellman target: {np.mean(y[:, :k]):.2f} over the first {k} minibatches, "
+                    f"{np.mean(y[:, -k:]):.2f} over the last {k}")
+    return ("- RVM-RL's fits: " + "; ".join(rows) + ".") if rows else ""
+
+
+def protocol_notes(runs, curves, bases, arms, accepted=None, history=None) -> str:
     """The counts of these runs (from their params), the bases the kernel arms end with
     (``bases``: arm → (steps, runs × steps) of ``n_rv``) and RVM-RL's filter record
     (``accepted``, see :func:`filter_notes`): the data-derived notes of the minibatch
@@ -91,6 +199,8 @@ def protocol_notes(runs, curves, bases, arms, accepted=None) -> str:
                     f"{'; '.join(ends)}. The dissertation's RVM-RL keeps 11.5 RVs on average (Table 4.1).")
     if accepted is not None:
         rows.append(filter_notes(accepted))
+    if history is not None and fit_notes(history):
+        rows.append(fit_notes(history))
     return "\n".join(rows)
 
 
@@ -99,16 +209,19 @@ def report(runs):
 
     from sbrl.report import PaperNotes, Rendered, curves_by_arm, plot_band
 
-    history = runs.metric_history(["steps", "n_rv", "accepted"])
+    history = runs.metric_history(["steps", "n_rv", "accepted"] + FIT_KEYS)
     curves = curves_by_arm(history, "steps")
     fig, (ax, ax_rv) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [2, 1]})
     for arm in ("rvm", "nn", "gptd"):
         if arm in curves:
-            plot_band(ax, *curves[arm], label=LABELS[arm], color=COLORS[arm])
+            plot_band(ax, *curves[arm], label=f"{LABELS[arm]} mean", color=COLORS[arm])
+            plot_iqm(ax, *curves[arm], label=f"{LABELS[arm]} IQM", color=COLORS[arm])
     ax.set_xlabel(minibatch_xlabel(runs))
     ax.set_ylabel("steps to reach the goal (greedy)")
-    ax.set_title(f"fig-4.3: mountain car ({runs.profile}, {len(runs)} runs; 95% bootstrap band)")
-    ax.legend()
+    ax.set_title(f"fig-4.3: mountain car ({runs.profile}, {len(runs)} runs): mean with 95% bootstrap band;\n"
+                 f"dashed: interquartile mean over runs (steps are capped at {runs.param('evaluation.max_steps')}, "
+                 "so a few failed runs skew the mean)", fontsize=10)
+    ax.legend(fontsize=8, ncol=2)
     rv_curves = curves_by_arm(history, "n_rv")
     for arm in ("rvm", "gptd"):
         if arm in rv_curves:
@@ -122,11 +235,16 @@ def report(runs):
     n = max(_n(curves) - 1, 1) if curves else END
     end, late = min(END, n), min(LATE, n)
     stats = late_statistics(curves, end=end, late=late)
+    accepted = curves_by_arm(history, "accepted")
+    for arm, (_, values) in curves.items():
+        # the accepted history starts at minibatch 1, the steps curve at 0 (the untrained agent)
+        flags = accepted[arm][1] if arm in accepted and arm == "rvm" else None
+        stats[arm]["kinds"] = late_behaviour(values[:, 1:], flags, late)
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
     return Rendered(figure=fig, data=data, claims=_claims(stats, end, late),
                     notes=protocol_notes(runs, curves, {a: rv_curves[a] for a in ("rvm", "gptd") if a in rv_curves},
-                                         ("rvm", "nn", "gptd"), curves_by_arm(history, "accepted").get("rvm")),
-                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
+                                         ("rvm", "nn", "gptd"), curves_by_arm(history, "accepted").get("rvm"), history),
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS))
 
 
 def _n(curves):
@@ -134,23 +252,55 @@ def _n(curves):
 
 
 def _claims(stats, end: int = END, late: int = LATE):
-    from sbrl.report import Claim
+    """The claims, each decided by a statistic over the per-run values of the arms (module
+    sbrl.report.verdicts), against its threshold in CATALOGUE.md (``> 0`` for all three)."""
+    from sbrl.report import Claim, Evidence
+    from sbrl.report.verdicts import margins
 
-    have = all(a in stats for a in ("rvm", "nn", "gptd"))
-    fmt = lambda a: f"{LABELS[a]} {stats[a]['final']:.1f} steps (late std {stats[a]['variation']:.1f})"
-    if not have:
-        missing = "needs the rvm, nn and gptd arms"
-        return [Claim(c, "", missing, None) for c in CLAIMS]
-    measured = "; ".join(fmt(a) for a in ("rvm", "nn", "gptd"))
-    rvm, nn, gptd = stats["rvm"], stats["nn"], stats["gptd"]
+    arms = ("rvm", "nn", "gptd")
+    if not all(a in stats for a in arms):
+        return [Claim(c, "", "needs the rvm, nn and gptd arms") for c in CLAIMS]
+    measured = "; ".join(f"{LABELS[a]} {stats[a]['final_mean']:.1f} steps (late std {stats[a]['variation_mean']:.1f})"
+                         for a in arms)
+    final = {a: stats[a]["final"] for a in arms}          # per run: mean steps over the last `end`
+    variation = {a: stats[a]["variation"] for a in arms}  # per run: std of the steps over the last `late`
+    behaviour = (f"late phase per run (last {late} minibatches): "
+                 + "; ".join(f"{LABELS[a]} {behaviour_counts(stats[a]['kinds'])}" for a in arms if "kinds" in stats[a])
+                 + f" (frozen: every RVM-RL fit rejected; collapsing: an evaluation above {SPIKE:g}× the run's late "
+                   f"median; oscillating: within-run std above {JITTER:.0%} of its late mean)")
+    best_other = min(final["nn"].mean(), final["gptd"].mean())
+
+    # RVM-RL "reaches the goal with the smallest number of steps" (§4.2.1, pp. 57-58): fewer
+    # final steps than the better of the other two arms
+    fewest = Evidence(
+        statistic=f"each run's mean steps over the last {end} minibatches; mean over runs, min(NN, GPTD) − RVM-RL",
+        samples=(final["rvm"], final["nn"], final["gptd"]),
+        fn=lambda rvm, nn, gptd: min(nn.mean(), gptd.mean()) - rvm.mean())
+    # NN "oscillates near the optimal point" (§4.2.1, p. 57): the largest late variation
+    oscillates = Evidence(
+        statistic=f"each run's std of the steps over the last {late} minibatches; mean over runs, "
+                  "NN − max(RVM-RL, GPTD)",
+        samples=(variation["rvm"], variation["nn"], variation["gptd"]),
+        fn=lambda rvm, nn, gptd: nn.mean() - max(rvm.mean(), gptd.mean()))
+    # GPTD: "stable convergence … a greater number of steps" (§4.2.1, p. 57): two
+    # conditions, both in steps; the smaller margin decides. GPTD's final steps and late
+    # variation are one stratum (columns of its runs), resampled together.
+    stable_slower = Evidence(
+        statistic=f"the smaller margin (in steps) of slower: GPTD − RVM-RL of the mean over runs of each run's mean "
+                  f"steps over the last {end} minibatches, and stable: NN − GPTD of the mean over runs of each run's "
+                  f"std of the steps over the last {late}",
+        samples=(final["rvm"], np.column_stack([final["gptd"], variation["gptd"]]), variation["nn"]),
+        fn=lambda rvm_final, gptd, nn_var: margins(
+            (gptd[:, 0].mean(), ">", rvm_final.mean()), (gptd[:, 1].mean(), "<", nn_var.mean())))
     return [
-        Claim("C-4.3-rvm-fewest-steps", "RVM-RL needs the fewest steps at the end", measured,
-              bool(rvm["final"] < nn["final"] and rvm["final"] < gptd["final"]),
-              note=f"final = mean over the last {end} minibatches and all runs"),
+        Claim("C-4.3-rvm-fewest-steps", "RVM-RL needs the fewest steps at the end", measured, evidence=fewest,
+              note=f"RVM-RL runs below the better other arm's mean final steps: "
+                   f"{runs_where(final['rvm'] < best_other)}"),
         Claim("C-4.3-nn-oscillates", "NN oscillates near the optimum (largest late variation)", measured,
-              bool(nn["variation"] > rvm["variation"] and nn["variation"] > gptd["variation"]),
-              note=f"variation = within-run std of the steps over the last {late} minibatches, mean over runs"),
+              evidence=oscillates, note=behaviour),
         Claim("C-4.3-gptd-stable-slower", "GPTD converges stably, to more steps than RVM-RL", measured,
-              bool(gptd["final"] > rvm["final"] and gptd["variation"] < nn["variation"]),
-              note="stable = late variation below NN's; slower = more final steps than RVM-RL"),
+              evidence=stable_slower,
+              note=f"GPTD runs above RVM-RL's mean final steps: {runs_where(final['gptd'] > final['rvm'].mean())}; "
+                   f"GPTD runs with a late std below NN's mean: "
+                   f"{runs_where(variation['gptd'] < variation['nn'].mean())}"),
     ]

@@ -2,6 +2,10 @@
 
 For every arm and seed of fig-4.3 the job rolls out the final greedy policy from
 (x, ẋ) = (−0.3, 0) for at most 1000 steps and logs position, velocity and actions.
+
+C-4.4-rvm-fastest has two parts, both read over seeds: RVM-RL's mean steps to the goal are
+the fewest of the three arms, and its trajectory pushes left first, then right, in more
+than half of its runs ("consistently", :data:`MOST`).
 """
 
 from __future__ import annotations
@@ -13,6 +17,9 @@ from sbrl.agents.common import greedy_evaluation
 
 CLAIMS = ("C-4.4-rvm-fastest",)
 LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
+#: "consistently applies the −1 action … then … +1" (§4.2.1, p. 58), read over seeds: the
+#: left-then-right pattern in more than this share of RVM-RL's runs
+MOST = 0.5
 
 
 def run(cfg, run) -> None:
@@ -36,7 +43,8 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Rendered
+    from sbrl.report import Claim, Evidence, Rendered
+    from sbrl.report.verdicts import margins
 
     fig, (ax_x, ax_v) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
     rows = []
@@ -60,13 +68,24 @@ def report(runs):
     data = pd.DataFrame(rows)
 
     if set(LABELS) - set(runs.arms):
-        return Rendered(fig, data, [Claim(CLAIMS[0], "", "needs the rvm, nn and gptd arms", None)])
-    mean_steps = data.groupby("arm")["steps"].mean()
-    pattern = data[data.arm == "rvm"]["left_then_right"].mean()
-    fastest = mean_steps.idxmin()
-    measured = ("mean steps " + ", ".join(f"{LABELS[a]} {mean_steps[a]:.0f}" for a in LABELS)
-                + f"; RVM-RL pushes left then right in {pattern:.0%} of runs")
+        return Rendered(fig, data, [Claim(CLAIMS[0], "", "needs the rvm, nn and gptd arms")])
+    steps = {a: data[data.arm == a]["steps"].to_numpy(float) for a in LABELS}  # per run
+    pattern = data[data.arm == "rvm"]["left_then_right"].to_numpy(float)     # per RVM-RL run: 0/1
+    horizon = float(runs.param("max_steps", default="1000"))
+    measured = ("mean steps " + ", ".join(f"{LABELS[a]} {steps[a].mean():.0f}" for a in LABELS)
+                + f"; RVM-RL pushes left then right in {pattern.mean():.0%} of runs")
+    # two conditions in comparable units: the step margin as a share of the horizon, the
+    # pattern's share of runs above MOST; the smaller margin decides (> 0: both hold).
+    # RVM-RL's steps and its pattern are one row per run of its stratum (resampled together).
+    evidence = Evidence(
+        statistic=f"the smaller margin of fastest: (min(NN, GPTD) − RVM-RL mean steps to the goal) / {horizon:g} "
+                  f"steps, and left then right: the share of RVM-RL runs with the pattern − {MOST:g}",
+        samples=(np.column_stack([steps["rvm"], pattern]), steps["nn"], steps["gptd"]),
+        fn=lambda rvm, nn, gptd: margins(((min(nn.mean(), gptd.mean()) - rvm[:, 0].mean()) / horizon, ">", 0.0),
+                                         (rvm[:, 1].mean(), ">", MOST)))
+    fewer = int((steps["rvm"] < min(steps["nn"].mean(), steps["gptd"].mean())).sum())
     claim = Claim(CLAIMS[0], "RVM-RL pushes left first, then right, and reaches the goal fastest", measured,
-                  bool(fastest == "rvm" and pattern >= 0.5),
-                  note="holds if RVM-RL has the fewest mean steps and the left-then-right pattern in most runs")
+                  evidence=evidence,
+                  note=f"RVM-RL runs with fewer steps than the better other arm's mean: {fewer} of {len(pattern)}; "
+                       f"with the left-then-right pattern: {int(pattern.sum())} of {len(pattern)}")
     return Rendered(figure=fig, data=data, claims=[claim])

@@ -3,7 +3,8 @@
 For every seed of fig-4.6's RVM-RL arm the job rolls out the final greedy policy for 1000
 steps from the first of fig-4.6's evaluation start states (near upright) and logs the cart
 position and pole angle. "Centred and upright" is read as |x| < 1.2 m (half the track) and
-|θ − π| < π/3 (the rewarded band) at every step.
+|θ − π| < π/3 (the rewarded band) at every step. The claim is decided by the share of seeds
+whose trajectory stays so (its threshold in CATALOGUE.md: at least 0.8).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, PaperNotes, Rendered
+    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
 
     first = runs.frame.iloc[0]
     states = runs.npz(first.run_id, "trajectory")["states"]
@@ -60,13 +61,16 @@ def report(runs):
     fig.tight_layout()
     data = runs.frame[["seed", "metrics.max_abs_x", "metrics.max_abs_angle_error", "metrics.mean_reward",
                        "metrics.centred_upright"]].rename(columns=lambda c: c.replace("metrics.", ""))
-    share = float(data["centred_upright"].mean())
+    centred = data["centred_upright"].to_numpy(float)  # per run: 1 if centred and upright throughout
     steps = runs.param("max_steps")
+    # "stay center and upright" (§4.2.2, p. 61) for the whole trajectory, read
+    # over seeds: the share of runs whose trajectory does (threshold: most of them, >= 0.8)
     claim = Claim(CLAIMS[0], "the cart stays near the centre and θ near π for the whole run",
-                  f"{share:.0%} of {len(data)} runs; max |x| median {data['max_abs_x'].median():.2f} m, "
+                  f"{centred.mean():.0%} of {len(data)} runs; max |x| median {data['max_abs_x'].median():.2f} m, "
                   f"max |θ-π| median {data['max_abs_angle_error'].median():.2f} rad",
-                  bool(share >= 0.8), note=f"per run: |x| < {CENTRE} m and |θ-π| < π/3 at all {steps} steps; "
-                                          "holds if at least 80% of runs do")
+                  evidence=Evidence(statistic=f"the share of runs with |x| < {CENTRE:g} m and |θ-π| < π/3 at all "
+                                              f"{steps} steps", samples=(centred,), fn=lambda c: c.mean()),
+                  note=f"runs centred and upright throughout: {int(centred.sum())} of {len(centred)}")
     fell = int((data["max_abs_angle_error"] >= UPRIGHT).sum())
     notes = (f"These {len(data)} trajectories are those of the final agents of fig-4.6's RVM-RL runs of the same "
              f"profile ({runs.profile}), {steps} greedy steps each. The pole leaves the rewarded band "

@@ -2,24 +2,41 @@
 
 The dissertation's trained mountain-car agent keeps 12 RVs: 3, 5 and 4 for the actions −1,
 0 and +1. We count the bases of every seed's final target FA and how they spread over the
-actions; "about a dozen" is read as a mean within a factor of two of 12 (6 to 24).
+actions; "about a dozen" is read as a mean within a factor of two of 12 (6 to 24), "spread
+over all three actions" as RVs for every action in at least half of the runs. The claim is
+decided by the smaller of the two margins (:func:`sbrl.report.verdicts.margins`), against
+``>= 0`` (CATALOGUE.md): both conditions met, their boundaries included.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from experiments._qmap import run  # noqa: F401  (the job: Q on a grid from fig-4.3's agent)
+from experiments import _qmap
 
 CLAIMS = ("C-4.8-few-snapshots",)
+run = _qmap.run  # the job: Q on a grid from fig-4.3's agent
 ACTION_NAMES = {-1.0: "left (-1)", 0.0: "no action (0)", 1.0: "right (+1)"}
+#: the dissertation's agent keeps 12 RVs (§4.3, p. 62); "about a dozen": a mean count
+#: within a factor FACTOR of DOZEN
+DOZEN, FACTOR = 12.0, 2.0
+#: its 12 = 3 + 5 + 4 RVs cover all three actions: RVs for every action in at least this
+#: share of the runs
+SPREAD = 0.5
+
+
+def dozen_margin(mean_rv: float) -> float:
+    """log2(FACTOR) − |log2(mean_rv / DOZEN)|: ≥ 0 when the mean is within a factor FACTOR of a
+    dozen. A mean below one RV counts as one (the margin stays finite, and negative)."""
+    return float(np.log2(FACTOR) - abs(np.log2(max(mean_rv, 1.0) / DOZEN)))
 
 
 def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Rendered
+    from sbrl.report import Claim, Evidence, Rendered
+    from sbrl.report.verdicts import margins
 
     first = runs.frame.iloc[0]
     q = runs.npz(first.run_id, "qmap")
@@ -38,11 +55,18 @@ def report(runs):
 
     cols = [c for c in runs.frame.columns if c.startswith("metrics.n_rv")] + ["metrics.actions_with_rvs"]
     data = runs.frame[["seed", *cols]].rename(columns=lambda c: c.replace("metrics.", ""))
-    mean_rv = float(data["n_rv"].mean())
-    spread = float((data["actions_with_rvs"] == 3).mean())
+    n_rv = data["n_rv"].to_numpy(float)                               # per run: RVs of the final target FA
+    all_three = (data["actions_with_rvs"] == 3).to_numpy(float)       # per run: 1 if every action has RVs
     per_action = " + ".join(f"{data[f'n_rv_action_{k}'].mean():.1f}" for k in range(3))
+    # a run's count and its spread are one row of the stratum (resampled together)
+    evidence = Evidence(
+        statistic=f"the smaller margin of about a dozen: log2({FACTOR:g}) − |log2(mean RVs per run / {DOZEN:g})|, "
+                  f"and spread: the share of runs with RVs for all three actions − {SPREAD:g}",
+        samples=(np.column_stack([n_rv, all_three]),),
+        fn=lambda r: margins((dozen_margin(r[:, 0].mean()), ">=", 0.0), (r[:, 1].mean(), ">=", SPREAD)))
     claim = Claim(CLAIMS[0], "about a dozen RVs spread over all three actions (12 = 3 + 5 + 4)",
-                  f"mean {mean_rv:.1f} RVs = {per_action} per action; all three actions in {spread:.0%} of runs",
-                  bool(6 <= mean_rv <= 24 and spread >= 0.5),
-                  note="holds if the mean count is 6-24 and most runs have RVs for every action")
+                  f"mean {n_rv.mean():.1f} RVs = {per_action} per action; all three actions in {all_three.mean():.0%} "
+                  "of runs", evidence=evidence,
+                  note=f"RVs per run: {', '.join(f'{v:.0f}' for v in n_rv)}; {int(all_three.sum())} of "
+                       f"{len(all_three)} runs have RVs for all three actions")
     return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim])

@@ -3,7 +3,8 @@
 The fRVM keeps its bases fixed and re-estimates only α, β, μ and Σ (eq. 2.11, 2.14). The
 dissertation presets seven RVs "manually" without listing them; we space them evenly over
 [-9, 9]. The full RVM with the same kernel (γk = 0.06) is the yardstick of
-C-6.2-fixed-fit: "comparable" is read as a mean RMS error within 1.5× the full RVM's.
+C-6.2-fixed-fit: "comparable" is read as a mean RMS error (over runs) at most 1.5× the full
+RVM's (the claim's threshold in CATALOGUE.md, on the ratio of the two means).
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ from experiments._curves import curve_data, rms
 log = logging.getLogger(__name__)
 
 CLAIMS = ("C-6.2-fixed-fit",)
-COMPARABLE = 1.5  # fRVM's mean RMS may be at most this multiple of the full RVM's
 
 
 def run(cfg: DictConfig, run) -> None:
@@ -39,7 +39,7 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Rendered
+    from sbrl.report import Claim, Evidence, Rendered
 
     arms = runs.arms
     fig, axes = plt.subplots(1, len(arms) + 1, figsize=(5.5 * (len(arms) + 1), 4.5))
@@ -74,13 +74,19 @@ def report(runs):
     data = pd.DataFrame(rows)
 
     if {"frvm", "rvm"} <= set(arms):
-        f = data[data.arm == "frvm"]["final_rms"].mean()
-        r = data[data.arm == "rvm"]["final_rms"].mean()
+        f = data[data.arm == "frvm"]["final_rms"].to_numpy(float)  # per run: RMS error vs the true curve
+        r = data[data.arm == "rvm"]["final_rms"].to_numpy(float)
         n_rvm = data[data.arm == "rvm"]["final_n_rv"].mean()
+        # "we can obtain good predictions" with the bases fixed (§6.2.1, pp. 87-88): an fRVM error
+        # comparable to the full RVM's, i.e. a ratio of the mean errors at most 1.5
+        evidence = Evidence(statistic="mean over runs of the fRVM's RMS error vs the true curve / the full RVM's",
+                            samples=(f, r), fn=lambda frvm, rvm: frvm.mean() / rvm.mean())
         claim = Claim("C-6.2-fixed-fit", "fRVM with 7 preset RVs fits close to the true curve",
-                      f"RMS fRVM {f:.4f} vs full RVM {r:.4f} ({n_rvm:.1f} RVs); ratio {f / r:.2f}",
-                      bool(f <= COMPARABLE * r), note=f"holds if the ratio is at most {COMPARABLE}")
+                      f"RMS fRVM {f.mean():.4f} vs full RVM {r.mean():.4f} ({n_rvm:.1f} RVs); ratio "
+                      f"{f.mean() / r.mean():.2f}", evidence=evidence,
+                      note=f"runs whose fRVM error is below the full RVM's mean: {int((f < r.mean()).sum())} of "
+                           f"{len(f)}")
     else:
         claim = Claim("C-6.2-fixed-fit", "fRVM with 7 preset RVs fits close to the true curve",
-                      "needs the frvm and rvm arms", None)
+                      "needs the frvm and rvm arms")
     return Rendered(figure=fig, data=data, claims=[claim])

@@ -11,6 +11,9 @@ critic's and the actor's shown too. Our RVM side is the final ``n_rv`` (the RVs 
 target Q) of the ``rvm`` arm of fig-4.3, read from that figure's runs of the same profile —
 this module trains no RVM. Both agents see mountain car through the same protocol:
 minibatch-sized chunks of 1000 samples, γ = 0.99, greedy evaluation from fixed starts.
+
+C-4.1-sparser is decided by the ratio of the medians over runs, SVs / RVs, against its
+threshold in CATALOGUE.md (at least 10: the table's medians, 128.5 and 10.5, differ by 12×).
 """
 
 from __future__ import annotations
@@ -32,7 +35,6 @@ CLAIMS = ("C-4.1-sparser",)
 PAPER = {"SVM": (286.0, 128.5, 19.0, 852.0), "RVM": (11.5, 10.5, 8.0, 45.0)}
 RVM_FIGURE, RVM_ARM = "fig-4.3", "rvm"
 SV_KEYS = ("n_sv", "n_sv_critic", "n_sv_actor")
-RATIO = 10.0  # C-4.1-sparser: RVM-RL's median at least 10x below the SVR agent's
 
 
 def run(cfg: DictConfig, run) -> None:
@@ -152,7 +154,9 @@ def report(runs):
     fig.tight_layout()
 
     window = sorted(set(sv["max_samples"].dropna().astype(int))) if "max_samples" in sv else []
-    return Rendered(figure=fig, data=data, claims=[_claim(stats["n_sv"], rv_stats, rvm_missing, window, sv)],
+    sv_counts, rv_counts = sv["n_sv"].to_numpy(float), None if rvm is None else rvm["n_rv"].to_numpy(float)
+    claim = _claim(stats["n_sv"], rv_stats, rvm_missing, window, sv, sv_counts, rv_counts)
+    return Rendered(figure=fig, data=data, claims=[claim],
                     notes=_notes(sv, window, runs))
 
 
@@ -160,19 +164,32 @@ def _fmt(s) -> str:
     return f"mean {s['mean']:.1f}, median {s['median']:.1f}, min {s['min']:.0f}, max {s['max']:.0f} ({s['runs']} runs)"
 
 
-def _claim(sv, rv, rv_missing, window, frame):
-    from sbrl.report import Claim
+def median_ratio(sv_counts, rv_counts) -> float:
+    """median SVs / median RVs over runs (a median below one RV counts as one)."""
+    return float(np.median(sv_counts) / max(np.median(rv_counts), 1.0))
 
-    text = f"RVM-RL's median count at least {RATIO:.0f}x below the SVR agent's (paper: 128.5 SVs vs 10.5 RVs)"
+
+def _claim(sv, rv, rv_missing, window, frame, sv_counts, rv_counts):
+    """C-4.1-sparser from the per-run counts (``sv_counts``: critic + actor SVs of each SVR-RL
+    run; ``rv_counts``: final RVs of each RVM-RL run of fig-4.3) and their statistics."""
+    from sbrl.report import Claim, Evidence
+    from sbrl.report.verdicts import thresholds
+
+    # "at least ten times fewer" reads table 4.1's medians (§4.3, p. 62), 128.5 SVs vs 10.5
+    # RVs, a ratio of 12
+    ratio = thresholds()["C-4.1-sparser"].value
+    text = f"RVM-RL's median count at least {ratio:g}x below the SVR agent's (paper: 128.5 SVs vs 10.5 RVs)"
     horizon = f"SV counts after {int(frame['minibatches'].max())} minibatches"
     bound = f"; each SVR keeps at most {window[0]} samples, so the count is at most {2 * window[0]}" if len(window) == 1 else ""
     if rv is None:
-        return Claim("C-4.1-sparser", text, f"SVR-RL SVs: {_fmt(sv)}; RVM-RL: no runs", None,
+        return Claim("C-4.1-sparser", text, f"SVR-RL SVs: {_fmt(sv)}; RVM-RL: no runs",
                      note=f"undecided: {rv_missing}")
-    ratio = sv["median"] / rv["median"] if rv["median"] > 0 else np.inf
-    measured = f"SVR-RL SVs (critic + actor): {_fmt(sv)}; RVM-RL RVs: {_fmt(rv)}; median ratio {ratio:.1f}x"
-    return Claim("C-4.1-sparser", text, measured, bool(sv["median"] >= RATIO * rv["median"]),
-                 note=f"{horizon}{bound}; RVs = final n_rv of the {RVM_FIGURE} {RVM_ARM} arm")
+    measured = (f"SVR-RL SVs (critic + actor): {_fmt(sv)}; RVM-RL RVs: {_fmt(rv)}; "
+                f"median ratio {median_ratio(sv_counts, rv_counts):.1f}x")
+    evidence = Evidence(statistic="median over runs of the final SVs (critic + actor) of SVR-RL / median over runs "
+                                  f"of the final RVs of RVM-RL ({RVM_FIGURE} {RVM_ARM} arm)",
+                        samples=(sv_counts, rv_counts), fn=median_ratio)
+    return Claim("C-4.1-sparser", text, measured, evidence=evidence, note=f"{horizon}{bound}")
 
 
 def _draw_table(ax, stats, rv_stats, profile) -> None:

@@ -439,6 +439,9 @@ class Config:
     reading: str = "primary"
     reading_when: Dict[str, Any] = field(default_factory=dict)
     reading_sets: Dict[str, Any] = field(default_factory=dict)
+    #: Set by :func:`apply_reading`: the keys the reading changed (None: not applied yet).
+    #: Bookkeeping, not part of the job's identity (left out of its hash and params).
+    reading_changed: Optional[List[str]] = None
     #: Per-profile counts; ``scale`` is the selected profile's entry.
     scales: Dict[str, Any] = field(default_factory=dict)
     scale: Any = None
@@ -495,18 +498,21 @@ def apply_reading(cfg: DictConfig) -> List[str]:
     exists in the job's config gets the reading's value (the guard of the online RVMs is not
     a key of GPTD's). A reading that changes nothing leaves the job as its primary run: the
     runner skips it (:func:`sbrl.app.run_job`) and the report takes the primary run instead.
-    Applying twice changes nothing more."""
-    when = _plain(cfg.get("reading_when")) or {}
-    for key, wanted in when.items():
-        if _plain(OmegaConf.select(cfg, key, default=_ABSENT)) != wanted:
-            return []
+    The config records what was changed (``reading_changed``): applying again changes
+    nothing more and returns the same keys."""
+    if cfg.get("reading_changed") is not None:
+        return list(cfg.reading_changed)
     changed = []
-    for key, value in (_plain(cfg.get("reading_sets")) or {}).items():
-        current = OmegaConf.select(cfg, key, default=_ABSENT)
-        if current is _ABSENT or _plain(current) == value:
-            continue
-        OmegaConf.update(cfg, key, value, merge=False)
-        changed.append(key)
+    when = _plain(cfg.get("reading_when")) or {}
+    if all(_plain(OmegaConf.select(cfg, key, default=_ABSENT)) == wanted for key, wanted in when.items()):
+        for key, value in (_plain(cfg.get("reading_sets")) or {}).items():
+            current = OmegaConf.select(cfg, key, default=_ABSENT)
+            if current is _ABSENT or _plain(current) == value:
+                continue
+            OmegaConf.update(cfg, key, value, merge=False)
+            changed.append(key)
+    if "reading_changed" in cfg:
+        cfg.reading_changed = changed
     return changed
 
 

@@ -74,8 +74,9 @@ def duration(seconds: float) -> str:
 
 def job_label(cfg, overrides: Sequence[str] = ()) -> str:
     """``fig-3.1 borvm seed=0 fa.buffer_size=5``: the job's figure, arm and seed, and its
-    other overrides (the experiment, profile and ``force`` left out)."""
-    extra = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") not in _NAMED_KEYS]
+    other overrides (the experiment, profile and ``force`` left out, and the reading when it
+    is the primary one)."""
+    extra = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") not in _NAMED_KEYS and o != "reading=primary"]
     return " ".join([str(cfg.figure), str(cfg.arm), f"seed={int(cfg.seed)}", *extra])
 
 

@@ -198,6 +198,7 @@ def job_config(cfg: DictConfig) -> Dict[str, Any]:
     """The resolved config of a job as plain data, without Hydra's own node."""
     data = OmegaConf.to_container(cfg, resolve=True)
     data.pop("hydra", None)
+    data.pop("reading_changed", None)  # bookkeeping of sbrl.config.apply_reading, not the job's identity
     return data
 
 

@@ -138,3 +138,18 @@ def test_links_stay_inside_the_repo_and_resolve():
     # paths in backticks must stay in the repo too
     for code in re.findall(r"`([^`]+)`", text):
         assert not code.startswith(("/", "..")), f"CATALOGUE.md names a path outside the repo: {code}"
+
+
+def test_each_figure_lists_the_readings_its_sweep_runs():
+    from sbrl.app import readings_of
+    from sbrl.report import experiment_of
+
+    sections = _sections()
+    for figure in experiment_modules():
+        readings = readings_of(experiment_of(figure))
+        if len(readings) == 1:
+            continue
+        line = re.search(r"^\*\*Readings:\*\*(.*?)(?:\n\n|\Z)", sections[figure], re.M | re.S)
+        assert line, f"{figure}: its sweep runs readings {readings[1:]} but its section has no **Readings:** line"
+        listed = set(re.findall(r"`([a-z0-9_]+)`", line.group(1)))
+        assert listed == set(readings), f"{figure}: CATALOGUE lists {sorted(listed)}, the sweep runs {readings}"

@@ -79,16 +79,18 @@ def test_same_seed_same_numbers(tracking_store):
 def test_joblib_sweep_then_resume_adds_nothing(tmp_path):
     uri = store_uri(tmp_path)
     sweep = ["-m", "experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm,fig_3_1/borvm", "seed=0,1",
-             "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]
+             "reading=primary,guard_loose", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]
     first = run_cli(sweep, uri, tmp_path)
     assert first.returncode == 0, first.stderr[-2000:]
     runs = job_runs(uri, "fig-3.1")
-    assert len(runs) == 4 and {r.info.status for r in runs} == {"FINISHED"}
-    assert {(r.data.tags["sbrl.arm"], r.data.tags["sbrl.seed"]) for r in runs} == {
-        ("orvm", "0"), ("orvm", "1"), ("borvm", "0"), ("borvm", "1")}
+    assert len(runs) == 8 and {r.info.status for r in runs} == {"FINISHED"}
+    assert {(r.data.tags["sbrl.arm"], r.data.tags["sbrl.seed"], r.data.tags["sbrl.reading"]) for r in runs} == {
+        (arm, seed, reading) for arm in ("orvm", "borvm") for seed in ("0", "1") for reading in ("primary", "guard_loose")}
+    guarded = {r.data.params["fa.max_cosine"] for r in runs if r.data.tags["sbrl.reading"] == "guard_loose"}
+    assert guarded == {"0.99"}
     second = run_cli(sweep, uri, tmp_path)
     assert second.returncode == 0, second.stderr[-2000:]
-    assert len(job_runs(uri, "fig-3.1")) == 4
+    assert len(job_runs(uri, "fig-3.1")) == 8
     assert "skip" in second.stdout + second.stderr
 
 
@@ -132,14 +134,16 @@ def test_failing_job_ends_failed(tracking_store, monkeypatch):
 # --------------------------------------------------------------------------------------
 def smoke_store(directory: Path, experiments) -> str:
     """A store in ``directory`` with a tiny sweep (every arm, seeds 0 and 1) of each of the
-    ``experiments``; returns its URI."""
+    ``experiments``, under the primary reading and the first other reading the experiment
+    sweeps (jobs it leaves alone are skipped); returns its URI."""
     uri = store_uri(directory)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("MLFLOW_TRACKING_URI", uri)
         for experiment in experiments:
-            for arm in arms_of(experiment):
-                for seed in (0, 1):
-                    run_smoke(experiment, arm, seed)
+            for reading in app.readings_of(experiment)[:2]:
+                for arm in arms_of(experiment):
+                    for seed in (0, 1):
+                        run_smoke(experiment, arm, seed, f"reading={reading}")
     return uri
 
 
@@ -160,8 +164,17 @@ def test_report_renders_every_claim(experiment, filled_store, tmp_path, monkeypa
     for name in ("figure.png", "data.csv", "claims.csv", "README.md"):
         assert (target / name).stat().st_size > 0
     claims = pd.read_csv(target / "claims.csv")
-    assert list(claims.columns[:6]) == ["claim_id", "dissertation", "measured", "holds", "scale", "runs"]
+    assert list(claims.columns) == report.CLAIM_COLUMNS
     assert set(claims.claim_id) == set(module.CLAIMS)
+    # every claim under every reading the figure's runs have, one primary row each
+    if module.CLAIMS:  # (fig-4.9 has no claim of its own)
+        assert set(claims.reading) == set(app.readings_of(experiment)[:2])
+    assert (claims[claims.primary].groupby("claim_id").size() == 1).all()
+    # each row decided by its statistic's interval against the catalogue's threshold
+    decided = claims[claims.verdict != "undecided"]
+    assert set(decided.verdict) <= {"holds", "fails", "inconclusive"} and len(decided) == len(claims)
+    assert decided[["value", "ci_low", "ci_high"]].notna().all().all()
+    assert (decided.ci_low <= decided.value + 1e-12).all() and (decided.value <= decided.ci_high + 1e-12).all()
     assert set(claims.scale) <= {"smoke"}  # (fig-4.9 has no claim of its own)
     assert not pd.read_csv(target / "data.csv").empty
     readme = (target / "README.md").read_text()
@@ -198,7 +211,7 @@ def test_mlflow_server_shows_the_experiment_and_runs(filled_store, tmp_path):
                                          headers={"Content-Type": "application/json"})
         with urllib.request.urlopen(request, timeout=10) as r:
             runs = json.load(r)["runs"]
-        assert len(runs) == 2 * len(arms_of("fig_3_1"))
+        assert len(runs) == 2 * len(arms_of("fig_3_1")) * len(app.readings_of("fig_3_1")[:2])  # seeds × arms × readings
         assert all(run["info"]["status"] == "FINISHED" for run in runs)
         names = {run["info"]["run_name"] for run in runs}
         assert "borvm-seed0" in names

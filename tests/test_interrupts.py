@@ -189,7 +189,7 @@ def test_ctrl_c_on_a_joblib_sweep_leaves_no_run_running_and_names_the_killed_job
     workers (which joblib kills outright once the parent sees the interrupt)."""
     uri = store_uri(tmp_path)
     args = [sys.executable, "-m", "sbrl", "-m", "experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm",
-            "seed=0,1,2,3", "data.n_samples=200000", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2",
+            "seed=0,1,2,3", "reading=primary", "data.n_samples=200000", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2",
             f"hydra.sweep.dir={tmp_path / 'sweep'}"]
     process = subprocess.Popen(args, env=_env(uri), cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                start_new_session=True, text=True)
@@ -225,7 +225,8 @@ def test_ctrl_c_on_a_joblib_sweep_leaves_no_run_running_and_names_the_killed_job
 # --------------------------------------------------------------------------------------
 def test_one_line_per_job_with_its_overrides_and_the_detail_in_the_log_file(tmp_path, monkeypatch):
     uri = store_uri(tmp_path)
-    sweep = ["-m", "experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/borvm", "seed=0", "fa.buffer_size=5,10"]
+    sweep = ["-m", "experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/borvm", "seed=0", "reading=primary",
+             "fa.buffer_size=5,10"]
     first = run_cli(sweep, uri, tmp_path)
     assert first.returncode == 0, first.stderr[-2000:]
     assert "start    fig-3.1 borvm seed=0 fa.buffer_size=5 (job 1/2)" in first.stdout

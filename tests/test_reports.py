@@ -153,31 +153,34 @@ def test_paper_runs_are_used_when_both_exist(smoke_store, dirs, tmp_path, monkey
     # a stray smoke report in the paper directory must not reach its index
     stray = reports / "fig-9.9"
     stray.mkdir()
-    report.claims_frame([report.Claim("C-9.9-stray", "x", "y", True)], "smoke", 2).to_csv(stray / "claims.csv",
+    report.claims_frame([report.Claim("C-9.9-stray", "x", "y")], "smoke", 2).to_csv(stray / "claims.csv",
                                                                                          index=False)
     before = snapshot(reports)
 
     assert main([FIGURE, "--no-mlflow"]) == 0
     claims = pd.read_csv(reports / FIGURE / "claims.csv")
-    assert claims["scale"].eq("paper").all() and claims["runs"].eq(n_paper).all()
+    # the primary reading's runs (the copies of the smoke store's other reading are its RVM-RL runs)
+    n_primary = len(report.load_runs(FIGURE, "paper").under(report.PRIMARY))
+    assert 0 < n_primary < n_paper
+    assert claims["scale"].eq("paper").all() and claims[claims.primary]["runs"].eq(n_primary).all()
     readme = (reports / FIGURE / "README.md").read_text()
-    assert f"Scale: **paper**, {n_paper} runs" in readme
+    assert f"Scale: **paper**, {n_primary} runs" in readme
     # the hand-written notes, under a line naming the runs they were written for and the rendered ones
     assert "## Notes on the paper runs" in readme
     assert f"Written by hand for {fig_4_3.PAPER_NOTES_RUNS}" in readme
-    assert f"Rendered above: {n_paper} paper runs" in readme
+    assert f"{n_primary} paper runs" in readme.split("## Notes on the paper runs")[1]
     assert fig_4_3.PAPER_NOTES.splitlines()[0].strip() in readme
     assert "Claim definitions: [CATALOGUE.md](../../CATALOGUE.md)." in readme
     assert "Re-render: `python -m sbrl.report fig-4.3`." in readme
     index = (reports / "README.md").read_text()
     assert "[CATALOGUE.md](../CATALOGUE.md)" in index and "C-9.9-stray" not in index
-    assert f"| paper | {n_paper} |" in index and "| smoke |" not in index
+    assert f"| paper | {n_primary} |" in index and "| smoke |" not in index
     # the other figures' committed claims are carried over unchanged (each row of a claims.csv
     # from before readings existed becomes a primary-reading row)
     old_index = before[Path("README.md")].decode()
     old_rows = [r for r in old_index.splitlines() if r.startswith("| [") and not r.startswith(f"| [{FIGURE}]")]
-    if "| reading |" not in old_index:
-        old_rows = [" | ".join((parts := r.split(" | "))[:2] + ["**primary**"] + parts[2:]) for r in old_rows]
+    if "| reading |" not in old_index:  # (figure, claim, dissertation, measured, verdict, scale, runs)
+        old_rows = [" | ".join((p := r.split(" | "))[:2] + ["**primary**"] + p[2:4] + [""] + p[4:]) for r in old_rows]
     assert old_rows and all(r in index.splitlines() for r in old_rows)
     unchanged = {k: v for k, v in before.items() if k.parts[0] not in (FIGURE, "README.md")}
     assert {k: v for k, v in snapshot(reports).items() if k in unchanged} == unchanged

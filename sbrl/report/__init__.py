@@ -44,6 +44,7 @@ import pandas as pd
 
 from sbrl import REPO_ROOT
 from sbrl import tracking
+from sbrl.report.verdicts import Evidence, Threshold, decide, thresholds  # noqa: F401  (Evidence: re-exported)
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +52,8 @@ REPORTS_DIR = REPO_ROOT / "reports"  # committed; paper-scale reports only
 SMOKE_REPORTS_DIR = REPO_ROOT / "outputs" / "smoke-reports"
 CATALOGUE = REPO_ROOT / "CATALOGUE.md"  # the claims catalogue: figures, parameters, claim ids
 PROFILES = ("paper", "smoke")
-CLAIM_COLUMNS = ["claim_id", "reading", "primary", "dissertation", "measured", "holds", "scale", "runs", "note"]
+CLAIM_COLUMNS = ["claim_id", "reading", "primary", "extra_seeds", "dissertation", "measured", "statistic", "value",
+                 "ci_low", "ci_high", "threshold", "verdict", "seeds_needed", "holds", "scale", "runs", "note"]
 PRIMARY = "primary"  # the reading each report argues for (sbrl.config.PRIMARY)
 
 
@@ -62,14 +64,18 @@ PRIMARY = "primary"  # the reading each report argues for (sbrl.config.PRIMARY)
 class Claim:
     """One claim of the dissertation (id C-<figure>-<name>), checked.
 
-    ``holds`` is True/False, or None when the runs cannot decide it (say why in ``note``).
+    ``evidence`` (:class:`sbrl.report.verdicts.Evidence`): the statistic over the runs that
+    decides it, against the claim's threshold in CATALOGUE.md, with a 95% interval over
+    seeds (holds / fails / inconclusive). ``holds`` is then ignored. Without evidence (the
+    runs cannot decide it: say why in ``note``) ``holds`` is None and the verdict undecided.
     """
 
     claim_id: str
     dissertation: str
     measured: str
-    holds: Optional[bool]
+    holds: Optional[bool] = None
     note: str = ""
+    evidence: Optional["Evidence"] = None
 
 
 @dataclass(frozen=True)
@@ -138,6 +144,12 @@ class Runs:
         """The reading of these runs (one reading: see :meth:`under`)."""
         readings = self.readings
         return readings[0] if len(readings) == 1 else "+".join(readings)
+
+    def seeds_below(self, n: Optional[int]) -> "Runs":
+        """The runs of seeds 0 .. n − 1 (all if n is None)."""
+        if n is None:
+            return self
+        return dataclasses.replace(self, frame=self.frame[self.frame["seed"] < n].reset_index(drop=True))
 
     def under(self, reading: str, unchanged: Sequence[str] = ()) -> "Runs":
         """The runs of one reading; for the arms in ``unchanged`` (arms the reading leaves as
@@ -332,9 +344,30 @@ def experiment_modules() -> Dict[str, str]:
     return out
 
 
+def claim_row(claim: Claim, limits: Dict[str, "Threshold"]) -> dict:
+    """A claim's row of claims.csv: its verdict from its evidence and threshold (module
+    sbrl.report.verdicts), or undecided."""
+    row = {"claim_id": claim.claim_id, "dissertation": claim.dissertation, "measured": claim.measured,
+           "note": claim.note, "statistic": "", "value": np.nan, "ci_low": np.nan, "ci_high": np.nan,
+           "threshold": "", "verdict": "undecided", "seeds_needed": np.nan, "holds": None}
+    if claim.evidence is None:
+        if claim.holds is not None:
+            raise ValueError(f"{claim.claim_id}: a verdict needs its evidence (a statistic over the runs)")
+        return row
+    if claim.claim_id not in limits:
+        raise LookupError(f"{claim.claim_id} has no threshold in CATALOGUE.md's claim tables")
+    decision = decide(claim.evidence, limits[claim.claim_id])
+    row.update(statistic=claim.evidence.statistic, value=decision.value, ci_low=decision.ci_low,
+               ci_high=decision.ci_high, threshold=str(limits[claim.claim_id]), verdict=decision.verdict,
+               seeds_needed=np.nan if decision.seeds_needed is None else decision.seeds_needed,
+               holds={"holds": True, "fails": False}.get(decision.verdict))
+    return row
+
+
 def claims_frame(claims: Iterable[Claim], scale: str, runs: int, reading: str = PRIMARY) -> pd.DataFrame:
-    rows = [dict(dataclasses.asdict(c), scale=scale, runs=runs, reading=reading, primary=reading == PRIMARY)
-            for c in claims]
+    limits = thresholds()
+    rows = [dict(claim_row(c, limits), scale=scale, runs=runs, reading=reading, primary=reading == PRIMARY,
+                 extra_seeds=False) for c in claims]
     return pd.DataFrame(rows, columns=CLAIM_COLUMNS)
 
 
@@ -471,16 +504,24 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
         raise LookupError(f"unknown figure {figure!r} (known: {', '.join(modules)})")
     module = importlib.import_module(modules[figure])
     every = load_runs(figure, profile)
-    parts = []
+    n_text = text_seeds(figure, profile)
+    parts, extra = [], []
     for reading in _rendered_readings(figure, every):
         unchanged = _unchanged_arms(figure, every, reading)
-        runs = every.under(reading, unchanged)
+        runs_all = every.under(reading, unchanged)
+        # the verdicts on the text's number of seeds; seeds beyond them (run to decide an
+        # inconclusive claim) give extra rows, labelled (claims.csv column extra_seeds)
+        runs = runs_all.seeds_below(n_text)
         rendered: Rendered = module.report(runs)
         missing = set(module.CLAIMS) - {c.claim_id for c in rendered.claims}
         if missing:
             raise AssertionError(f"{figure} report did not evaluate claims {sorted(missing)}")
         parts.append(ReadingRender(reading, runs, rendered, claims_frame(rendered.claims, profile, len(runs), reading),
                                    unchanged))
+        if len(runs_all) > len(runs):
+            more = module.report(runs_all)
+            plt.close(more.figure)  # the extra rows have no figure of their own
+            extra.append(claims_frame(more.claims, profile, len(runs_all), reading).assign(extra_seeds=True))
     if not parts or parts[0].reading != PRIMARY:
         raise NoRuns(figure, f"{profile} primary-reading", tracking.tracking_uri(), {})
 
@@ -493,7 +534,7 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
         part.rendered.figure.savefig(target / name, dpi=120, bbox_inches="tight")
         plt.close(part.rendered.figure)
     pd.concat([p.rendered.data.assign(reading=p.reading) for p in parts]).to_csv(target / "data.csv", index=False)
-    claims = pd.concat([p.claims for p in parts], ignore_index=True)
+    claims = pd.concat([p.claims for p in parts] + extra, ignore_index=True)
     claims.to_csv(target / "claims.csv", index=False)
     (target / "README.md").write_text(_figure_readme(figure, module, parts, claims, target))
     write_index(out_dir, scale=runs.profile)
@@ -502,6 +543,16 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     log.info("rendered %s (%s, %d runs, readings %s) to %s", figure, every.profile, len(every),
              ", ".join(p.reading for p in parts), target)
     return target
+
+
+def text_seeds(figure: str, profile: str) -> Optional[int]:
+    """The number of runs (seeds 0 .. n − 1) per arm the experiment's profile sweeps: the
+    text's 10 at paper scale (None if the experiment does not say)."""
+    from omegaconf import OmegaConf
+
+    spec = OmegaConf.load(REPO_ROOT / "conf" / "experiment" / f"{experiment_of(figure)}.yaml")
+    runs = OmegaConf.select(spec, f"scales.{profile}.runs", default=None)
+    return None if runs is None else int(runs)
 
 
 def _rendered_readings(figure: str, runs: Runs) -> List[str]:
@@ -557,10 +608,36 @@ def _repo_path(path: Path) -> str:
         return path.as_posix()
 
 
+def interval_text(row) -> str:
+    """``-12.3 [-40.1, 10.2] vs > 0`` (value, its 95% interval, the threshold); "" if none."""
+    value = getattr(row, "value", np.nan)
+    if value is None or pd.isna(value):
+        return ""
+    return f"{_num(value)} [{_num(row.ci_low)}, {_num(row.ci_high)}] vs {row.threshold}"
+
+
+def _num(x: float) -> str:
+    x = float(x)
+    return f"{x:.3g}" if abs(x) < 1e4 else f"{x:.2e}"
+
+
+def verdict_text(row) -> str:
+    """The verdict of a claims.csv row (claims.csv files from before intervals: from ``holds``)."""
+    verdict = getattr(row, "verdict", None)
+    if isinstance(verdict, str) and verdict:
+        if verdict == "inconclusive" and not pd.isna(getattr(row, "seeds_needed", np.nan)):
+            return f"inconclusive (~{int(row.seeds_needed)} seeds per arm would decide it)"
+        return verdict
+    return _holds_text(None if pd.isna(row.holds) else row.holds)
+
+
 def _claims_table(claims: pd.DataFrame) -> List[str]:
-    lines = ["| claim | dissertation | measured | verdict |", "|---|---|---|---|"]
+    lines = ["| claim | dissertation | measured | statistic: value [95% CI] vs threshold | verdict |",
+             "|---|---|---|---|---|"]
     for row in claims.itertuples(index=False):
-        lines.append(f"| {row.claim_id} | {_cell(row.dissertation)} | {_cell(row.measured)} | {_holds_text(row.holds)} |")
+        statistic = f"{_cell(row.statistic)}: {interval_text(row)}" if interval_text(row) else ""
+        lines.append(f"| {row.claim_id} | {_cell(row.dissertation)} | {_cell(row.measured)} | {statistic} | "
+                     f"{verdict_text(row)} |")
     return lines
 
 
@@ -601,8 +678,9 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
                   "Each ambiguous sentence the claims hang on is run under the primary reading and under each "
                   "alternative (one sentence changed at a time; conf/reading/<name>.yaml quotes it).", "",
                   "| claim | " + " | ".join(f"`{n}`" for n in names) + " |", "|---|" + "---|" * len(names)]
-        verdicts = {(r.claim_id, r.reading): _holds_text(None if pd.isna(r.holds) else r.holds)
-                    for r in claims.itertuples(index=False)}
+        verdicts = {(r.claim_id, r.reading): f"{verdict_text(r).split(' (')[0]}" +
+                    (f" ({_num(r.value)} [{_num(r.ci_low)}, {_num(r.ci_high)}])" if interval_text(r) else "")
+                    for r in claims[~claims.extra_seeds.astype(bool)].itertuples(index=False)}
         for claim_id in primary.claims["claim_id"]:
             lines.append(f"| {claim_id} | " + " | ".join(verdicts.get((claim_id, n), "—") for n in names) + " |")
         for part in others:
@@ -617,6 +695,14 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
                 lines += [""] + notes
             if part.rendered.notes:
                 lines += ["", part.rendered.notes.strip().replace("## These runs", "These runs:")]
+    extra = claims[claims.extra_seeds.astype(bool)]
+    if not extra.empty:
+        lines += ["", "## With extra seeds", "",
+                  f"Claims the text's {len(runs.frame.seed.unique())} seeds left inconclusive, decided again on more "
+                  "seeds of the same configs (seeds beyond the text's; `python -m sbrl -m experiment=... "
+                  "reading=... seed=range(a,b)` adds them). The verdicts above stay those of the text's seeds.", ""]
+        for reading, rows in extra.groupby("reading", sort=False):
+            lines += [f"Reading `{reading}`, {int(rows.runs.iloc[0])} runs:", ""] + _claims_table(rows) + [""]
     if rendered.paper_notes is not None and runs.profile == "paper":
         lines += ["", "## Notes on the paper runs", "", _paper_notes_origin(rendered.paper_notes, runs), "",
                   rendered.paper_notes.text.strip()]
@@ -675,17 +761,18 @@ def write_index(out_dir: Union[str, Path, None] = None, scale: Optional[str] = N
                  f"Regenerate with `make report PROFILE={scale}`.", ""]
     lines += ["Each claim is checked under the primary reading of the text (bold) and under every "
               "alternative reading its figure runs (`reading` column; conf/reading/ quotes the sentence).", "",
-              "| figure | claim | reading | dissertation | measured | verdict | scale | runs |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| figure | claim | reading | dissertation | measured | value [95% CI] vs threshold | verdict | scale | "
+              "runs |", "|---|---|---|---|---|---|---|---|---|"]
     for frame in frames:
         if "reading" not in frame:  # a claims.csv from before readings existed
             frame = frame.assign(reading=PRIMARY)
         for row in frame.itertuples(index=False):
-            holds = None if pd.isna(row.holds) else row.holds
             reading = f"**{row.reading}**" if row.reading == PRIMARY else f"`{row.reading}`"
+            if bool(getattr(row, "extra_seeds", False)):
+                reading += " (extra seeds)"
             lines.append(f"| [{row.figure}]({row.figure}/README.md) | {row.claim_id} | {reading} | "
-                         f"{_cell(row.dissertation)} | {_cell(row.measured)} | {_holds_text(holds)} | {row.scale} | "
-                         f"{row.runs} |")
+                         f"{_cell(row.dissertation)} | {_cell(row.measured)} | {interval_text(row)} | "
+                         f"{verdict_text(row)} | {row.scale} | {row.runs} |")
     index = out_dir / "README.md"
     out_dir.mkdir(parents=True, exist_ok=True)
     index.write_text("\n".join(lines) + "\n")
