@@ -169,7 +169,7 @@ def test_report_renders_every_claim(experiment, filled_store, tmp_path, monkeypa
     # every claim under every reading the figure's runs have, one primary row each
     if module.CLAIMS:  # (fig-4.9 has no claim of its own)
         assert set(claims.reading) == set(app.readings_of(experiment)[:2])
-    assert (claims[claims.primary].groupby("claim_id").size() == 1).all()
+        assert (claims[claims.primary.astype(bool)].groupby("claim_id").size() == 1).all()
     # each row decided by its statistic's interval against the catalogue's threshold
     decided = claims[claims.verdict != "undecided"]
     assert set(decided.verdict) <= {"holds", "fails", "inconclusive"} and len(decided) == len(claims)

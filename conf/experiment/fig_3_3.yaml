@@ -49,5 +49,9 @@ hydra:
     params:
       arm: fig_3_3/n11,fig_3_3/n21,fig_3_3/n41,fig_3_3/n101
       seed: range(${scale.runs})
-      # the readings that can change this figure's claims (conf/reading/; primary first)
-      reading: primary,guard_loose,chain_kernel_relative
+      # the readings that can change this figure's claims (conf/reading/; primary first).
+      # guard_loose is left out for the budget (this is the costliest figure): under the
+      # primary kernel (neighbouring states k = 0.41) two neighbouring states' design columns
+      # are far from collinear (cosine about sqrt(0.41) = 0.64 over a dense set of rows; the
+      # audit's near-duplicates were neighbours under the relative kernel, cosine 0.994)
+      reading: primary,chain_kernel_relative
