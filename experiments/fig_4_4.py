@@ -16,6 +16,16 @@ from experiments._trained import greedy_actions, trained_agent
 from sbrl.agents.common import greedy_evaluation
 
 CLAIMS = ("C-4.4-rvm-fastest",)
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 30 paper runs of 2026-12-15 on fig-4.3's primary-reading agents (commit 3123879)"
+PAPER_NOTES = """\
+- **RVM-RL's greedy car is not the fastest from x = −0.3**: 191 steps on average against
+  neural fitted Q's 79 (GPTD 745). 7 of 10 RVM-RL agents push left first and then right, as
+  the dissertation describes, and 7 take 77-85 steps, as NN; but two need about 170 steps
+  (an extra swing) and one never reaches the goal within 1000, which sets the mean. On the
+  whole learning curve (fig-4.3) RVM-RL and NN end level; from one start state a few slow
+  agents decide the comparison.
+"""
 LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
 #: "consistently applies the −1 action … then … +1" (§4.2.1, p. 58), read over seeds: the
 #: left-then-right pattern in more than this share of RVM-RL's runs
@@ -43,7 +53,7 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Evidence, Rendered
+    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
     from sbrl.report.verdicts import margins
 
     fig, (ax_x, ax_v) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
@@ -88,4 +98,4 @@ def report(runs):
                   evidence=evidence,
                   note=f"RVM-RL runs with fewer steps than the better other arm's mean: {fewer} of {len(pattern)}; "
                        f"with the left-then-right pattern: {int(pattern.sum())} of {len(pattern)}")
-    return Rendered(figure=fig, data=data, claims=[claim])
+    return Rendered(figure=fig, data=data, claims=[claim], paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))

@@ -27,21 +27,29 @@ WINDOW = 10  # minibatches: a run's level at minibatch m is its mean reward over
 run = run_minibatch_job
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 30 paper runs (3 arms × 10 seeds) of 2026-12-12 whose report was committed in 1ce0382"
+PAPER_NOTES_RUNS = ("the 80 paper runs (3 arms × 10 seeds, and the readings' RVM-RL and NN runs) of 2026-12-15 "
+                    "at commit 727c4a0")
+PAPER_NOTES_COMMITS = ("727c4a0",)
 PAPER_NOTES = """\
-- **RVM-RL does not learn to balance in 100 minibatches here.** With c = 0.1 every accepted
-  minibatch RVM moves the target only a tenth of the way, and the union of snapshot bases
-  grows by ~20 RVs per minibatch to about 2000 (weights of old bases fade as 0.9^k but never
-  vanish); the greedy policy stays at an average reward of about 0.45 (the pole kept within
-  π/3 of upright for under half of the 1000 steps). Our pilots with the kernel 12× wider
-  (γ_k = 1 on [0, 1]-scaled inputs instead of standardised ones) did no better. The text
-  gives neither the RMSE threshold τ nor the normalisation bounds of the velocities, which
-  both shape what the minibatch RVMs can fit; we have not found a setting that reproduces
-  Figure 4.6's curve.
-- **Neural fitted Q learns it** (10 hidden units × 2, 80 SCG iterations): an average reward
-  of 0.85 over minibatches 91-100 and 0.91 over 191-200, the dissertation's "not within 100,
-  by 200" for NN. GPTD with the published γ_k = 1e-5 has a nearly constant kernel and a
-  handful of bases, and stays at 0.41 throughout, so the claim fails on GPTD.
+- **RVM-RL does not learn to balance in 100 minibatches under any reading**: an average
+  reward of 0.46 [0.37, 0.55] over minibatches 91-100 (the pole within π/3 of upright for
+  under half of the 1000 steps), 0.40-0.50 under the other readings. The target never gets
+  near what balancing needs: with γ = 0.99 and a reward of 1 per balanced step, Q of a good
+  policy is near 1/(1 − γ) = 100, but the mean Bellman target reaches 5.5 after 100
+  minibatches. With c = 0.1 each accepted RVM moves the target FA a tenth of the way towards
+  a fit of r + γ max Q_FA, so Q climbs from 0 towards its fixed point by about a tenth of the
+  remaining distance per minibatch at best. Taking the targets from the last accepted RVM
+  instead (`target_last_rvm`) lets them grow faster (29 after 100 minibatches) but the
+  policy is no better (0.50).
+- **The other readings change little**: the scale-free RMSE filter accepts the same fits as
+  τ = 0.5 (every fit is accepted under both: identical runs); the latest RVM's RVs only
+  (`transfer_latest`) 0.45; discarded RVs set to zero (`discard_zero`) 0.40 with fewer bases
+  (267 instead of 383). Every fit stops at the 100-iteration cap.
+- **Neural fitted Q learns it** (10 hidden units × 2, 80 SCG iterations): 0.85 over
+  minibatches 91-100 and 0.91 over 191-200, the dissertation's "not within 100, by 200" for
+  NN. GPTD with the published γ_k = 1e-5 has a nearly constant kernel and 6 bases and stays
+  at 0.41 throughout, so C-4.6-baselines-need-more fails on GPTD. Re-initialising the
+  network every minibatch (`nn_reinit`) keeps NN from learning.
 """
 
 
@@ -86,7 +94,7 @@ def report(runs):
     bases = {a: c for a, c in curves_by_arm(history, "n_rv").items() if a in ("rvm", "gptd")}
     notes = protocol_notes(runs, curves, bases, ("rvm", "nn", "gptd"), curves_by_arm(history, "accepted").get("rvm"),
                            history)
-    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS)
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
 
     if not all(a in curves for a in LABELS):
         return Rendered(fig, data, [Claim(c, "", "needs the rvm, nn and gptd arms") for c in CLAIMS],

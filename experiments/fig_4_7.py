@@ -18,11 +18,11 @@ from sbrl.agents.common import greedy_evaluation
 CLAIMS = ("C-4.7-centred-upright",)
 CENTRE, UPRIGHT = 1.2, np.pi / 3
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = ("the 10 paper runs of 2026-12-12 whose report was committed in db5fb94 (on the fig-4.6 "
-                    "paper runs of report commit 1ce0382)")
+PAPER_NOTES_RUNS = "the 10 paper runs of 2026-12-15 on fig-4.6's primary-reading RVM-RL agents (commit 727c4a0)"
 PAPER_NOTES = ("The claim fails because the trajectory is that of fig-4.6's RVM-RL agents, which did not "
-               "learn to balance (average reward about 0.48 after 100 minibatches; see fig-4.6's notes): the "
-               "pole falls (max |θ-π| reaches π) and the cart reaches the end of the track (max |x| 2.4 m).")
+               "learn to balance (average reward 0.46 over minibatches 91-100; see fig-4.6's notes): no run "
+               "keeps the cart centred and the pole upright; in the median run the pole falls (max |θ-π| "
+               "reaches π) and the cart reaches the end of the track (max |x| 2.4 m).")
 
 
 def run(cfg, run) -> None:

@@ -15,6 +15,16 @@ import numpy as np
 from experiments import _qmap
 
 CLAIMS = ("C-4.8-few-snapshots",)
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 10 paper runs of 2026-12-15 on fig-4.3's primary-reading RVM-RL agents (commit 3123879)"
+PAPER_NOTES = """\
+- **Not a dozen snapshots**: the final target FA has 91 RVs on average (35 + 27 + 30 over the
+  three actions, every action in every run), against the dissertation's 12 (3 + 5 + 4).
+  Under the primary reading the accumulated snapshot memory is transferred to every
+  minibatch RVM as initial bases and training data, and the RVM keeps many of them (fig-4.3:
+  46% of the transferred RVs stay); with the latest RVM's RVs only (fig-4.3's
+  `transfer_latest` reading) the FA ends with about 20 RVs, nearer the dissertation's count.
+"""
 run = _qmap.run  # the job: Q on a grid from fig-4.3's agent
 ACTION_NAMES = {-1.0: "left (-1)", 0.0: "no action (0)", 1.0: "right (+1)"}
 #: the dissertation's agent keeps 12 RVs (§4.3, p. 62); "about a dozen": a mean count
@@ -35,7 +45,7 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Evidence, Rendered
+    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
     from sbrl.report.verdicts import margins
 
     first = runs.frame.iloc[0]
@@ -69,4 +79,5 @@ def report(runs):
                   "of runs", evidence=evidence,
                   note=f"RVs per run: {', '.join(f'{v:.0f}' for v in n_rv)}; {int(all_three.sum())} of "
                        f"{len(all_three)} runs have RVs for all three actions")
-    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim])
+    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim],
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))

@@ -44,6 +44,7 @@ import pandas as pd
 
 from sbrl import REPO_ROOT
 from sbrl import tracking
+from sbrl.config import PRIMARY  # the reading each report argues for
 from sbrl.report.verdicts import Evidence, Threshold, decide, thresholds  # noqa: F401  (Evidence: re-exported)
 
 log = logging.getLogger(__name__)
@@ -54,7 +55,6 @@ CATALOGUE = REPO_ROOT / "CATALOGUE.md"  # the claims catalogue: figures, paramet
 PROFILES = ("paper", "smoke")
 CLAIM_COLUMNS = ["claim_id", "reading", "primary", "extra_seeds", "dissertation", "measured", "statistic", "value",
                  "ci_low", "ci_high", "threshold", "verdict", "seeds_needed", "holds", "scale", "runs", "note"]
-PRIMARY = "primary"  # the reading each report argues for (sbrl.config.PRIMARY)
 
 
 # --------------------------------------------------------------------------------------
@@ -568,12 +568,10 @@ def _rendered_readings(figure: str, runs: Runs) -> List[str]:
 def _unchanged_arms(figure: str, runs: Runs, reading: str) -> List[str]:
     """The arms of these runs that ``reading`` leaves as in the primary reading (their jobs
     were skipped; the primary runs stand in for them)."""
-    from sbrl.app import reading_changes
+    from sbrl.app import ConfigError, reading_changes
 
     if reading == PRIMARY:
         return []
-    from sbrl.app import ConfigError
-
     experiment = experiment_of(figure)
     unchanged = []
     for arm in runs.arms:
