@@ -43,10 +43,11 @@ ARMS = ("n11", "n21", "n41", "n101")
 PAPER_SIZE = {11: 10, 21: 20, 41: 40, 101: 100}
 COLOR = {11: "C0", 21: "C1", 41: "C2", 101: "C3"}
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the paper runs of 2026-12-15 (4 sizes × 10 seeds under each reading)"
+PAPER_NOTES_RUNS = "the paper runs of the two kernel readings, written before any of them had run"
 PAPER_NOTES = (
-    "Which width convention the dissertation used decides the verdicts; the primary reading (a width fixed "
-    "in states) was argued from the text's explanation for 100 states before these runs "
+    "Which width convention the dissertation used can decide the verdicts (pilots of the earlier arms: the "
+    "relative width diverges on 101 states, the width fixed in states learns there). The primary reading, "
+    "a width fixed in states, was argued from the text's explanation for 100 states before these runs "
     "(conf/reading/chain_kernel_relative.yaml). Compare the readings side by side above.")
 
 run = run_online_job

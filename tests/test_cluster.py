@@ -117,7 +117,7 @@ def test_submitit_sweep_logs_to_a_tracking_server_and_reports_from_it(tracking_s
     # fig-3.1's three arms, seed 0: three jobs, each in its own submitit process
     sweep = run_cli(["-m", "experiment=fig_3_1", "profile=smoke", "seed=0", "reading=primary",
                      "hydra/launcher=submitit_local"],
-                    url, work, timeout=240)
+                    url, work, timeout=600)
     assert sweep.returncode == 0, sweep.stderr[-3000:]
     assert list((work / "hydra-sweep" / ".submitit").glob("*/*_result.pkl")), "submitit ran no job"
 

@@ -132,6 +132,7 @@ def test_a_received_signal_ends_the_run_killed_whatever_it_became(tracking_store
     interrupted starts no further job (a sweep's worker picks no queued job after Ctrl-C)."""
     cfg = app.compose_job(["experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm"])
     module = __import__("experiments.fig_3_1", fromlist=["run"])
+    before = signal.getsignal(signal.SIGINT)  # (SIG_IGN when the tests run in the background)
 
     def interrupted_inside_an_extension(cfg, run):
         run.log_metrics(0, {"partial": 1.0})
@@ -151,7 +152,7 @@ def test_a_received_signal_ends_the_run_killed_whatever_it_became(tracking_store
     with pytest.raises(tracking.Interrupted):
         app.run_job(other)
     assert len(job_runs(tracking_store, "fig-3.1")) == 1  # no run for the refused job
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
+    assert signal.getsignal(signal.SIGINT) is before  # handlers restored
 
 
 def test_an_interrupt_python_drops_stops_the_job_at_its_next_metrics(tracking_store, monkeypatch, capsys):
