@@ -86,16 +86,17 @@ def artifact_location(uri: str, figure: str) -> Optional[str]:
 _INITIALISED: set = set()
 
 
-def client():
-    """An MlflowClient on :func:`tracking_uri`.
+def client(uri: Optional[str] = None):
+    """An MlflowClient on ``uri`` (default :func:`tracking_uri`).
 
     Opening a SQLite store creates or migrates its tables; two processes doing that at
-    once collide ("table ... already exists"). The first open per process and store is
-    therefore serialised with an exclusive lock on a file beside the database.
+    once collide ("table ... already exists", or a migration reading a half-made table).
+    The first open per process and store is therefore serialised with an exclusive lock on
+    a file beside the database.
     """
     from mlflow.tracking import MlflowClient
 
-    uri = tracking_uri()
+    uri = uri or tracking_uri()
     if uri in _INITIALISED or urlparse(uri).scheme != "sqlite":
         return MlflowClient(tracking_uri=uri)
     import fcntl

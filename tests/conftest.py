@@ -35,9 +35,9 @@ def run_cli(args, uri: str, tmp_path: Path, timeout: float = 300, **kwargs):
 
 def job_runs(uri: str, figure: str):
     """All job runs of a figure's experiment in the store (empty list if none)."""
-    from mlflow.tracking import MlflowClient
+    from sbrl import tracking
 
-    client = MlflowClient(tracking_uri=uri)
+    client = tracking.client(uri)  # (its first open of a new store waits for a job creating the tables)
     exp = client.get_experiment_by_name(figure)
     if exp is None:
         return []
