@@ -88,3 +88,21 @@ def test_a_job_whose_reading_leaves_its_arm_alone_is_skipped(tracking_store):
     cfg = app.compose_job(["experiment=fig_4_3", "profile=smoke", "arm=fig_4_3/gptd", "reading=transfer_latest"])
     assert app.run_job(cfg) is None
     assert job_runs(tracking_store, "fig-4.3") == []
+
+
+def test_a_reading_whose_runs_are_incomplete_is_not_rendered(tracking_store, tmp_path):
+    import pandas as pd
+
+    from sbrl import report
+
+    for arm in ("orvm", "borvm", "morvm"):
+        for seed in (0, 1):
+            app.run_job(app.compose_job(["experiment=fig_3_1", "profile=smoke", f"arm=fig_3_1/{arm}", f"seed={seed}"]))
+    # the guard's sweep stopped after one job: judged on it, its verdicts would mislead
+    app.run_job(app.compose_job(["experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm", "seed=0",
+                                 "reading=guard_loose"]))
+    target = report.render("fig-3.1", profile="smoke", out_dir=tmp_path, log_to_mlflow=False)
+    claims = pd.read_csv(target / "claims.csv")
+    assert set(claims.reading) == {PRIMARY}
+    readme = (target / "README.md").read_text()
+    assert "`guard_loose`: its sweep has not finished (runs per arm: borvm 0 of 2, morvm 0 of 2, orvm 1 of 2)" in readme

@@ -505,13 +505,22 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     module = importlib.import_module(modules[figure])
     every = load_runs(figure, profile)
     n_text = text_seeds(figure, profile)
-    parts, extra = [], []
+    parts, extra, incomplete = [], [], []
+    primary_seeds = every.under(PRIMARY).seeds_below(n_text).frame.groupby("arm")["seed"].nunique()
     for reading in _rendered_readings(figure, every):
         unchanged = _unchanged_arms(figure, every, reading)
         runs_all = every.under(reading, unchanged)
         # the verdicts on the text's number of seeds; seeds beyond them (run to decide an
         # inconclusive claim) give extra rows, labelled (claims.csv column extra_seeds)
         runs = runs_all.seeds_below(n_text)
+        have = runs.frame.groupby("arm")["seed"].nunique()
+        short = {arm: f"{have.get(arm, 0)} of {n}" for arm, n in primary_seeds.items() if have.get(arm, 0) < n}
+        if reading != PRIMARY and short:
+            # a reading whose sweep has not finished: judged on fewer seeds it would mislead
+            log.info("%s: reading %s not rendered, its runs are incomplete (%s)", figure, reading,
+                     ", ".join(f"{a} {t}" for a, t in short.items()))
+            incomplete.append((reading, short))
+            continue
         rendered: Rendered = module.report(runs)
         missing = set(module.CLAIMS) - {c.claim_id for c in rendered.claims}
         if missing:
@@ -536,7 +545,7 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     pd.concat([p.rendered.data.assign(reading=p.reading) for p in parts]).to_csv(target / "data.csv", index=False)
     claims = pd.concat([p.claims for p in parts] + extra, ignore_index=True)
     claims.to_csv(target / "claims.csv", index=False)
-    (target / "README.md").write_text(_figure_readme(figure, module, parts, claims, target))
+    (target / "README.md").write_text(_figure_readme(figure, module, parts, claims, target, incomplete))
     write_index(out_dir, scale=runs.profile)
     if log_to_mlflow:
         _log_report_run(figure, target, every)
@@ -644,7 +653,8 @@ def _claim_notes(claims: pd.DataFrame) -> List[str]:
     return [f"- **{cid}**: {note}" for cid, note in notes]
 
 
-def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.DataFrame, target: Path) -> str:
+def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.DataFrame, target: Path,
+                   incomplete: Sequence[Tuple[str, Dict[str, str]]] = ()) -> str:
     from sbrl.app import reading_text
 
     primary = parts[0]
@@ -693,6 +703,11 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
                 lines += [""] + notes
             if part.rendered.notes:
                 lines += ["", part.rendered.notes.strip().replace("## These runs", "These runs:")]
+    if incomplete:
+        lines += ["", "## Readings not rendered yet", ""]
+        lines += [f"- `{reading}`: its sweep has not finished (runs per arm: "
+                  f"{', '.join(f'{a} {t}' for a, t in short.items())}); `make reproduce-{figure}` resumes it."
+                  for reading, short in incomplete]
     extra = claims[claims.extra_seeds.astype(bool)]
     if not extra.empty:
         lines += ["", "## With extra seeds", "",
