@@ -35,6 +35,23 @@ CLAIMS = ("C-3.4-morvm-learns", "C-3.4-sparse", "C-3.4-gptd-fails")
 ARMS = ("morvm_egreedy", "morvm_softmax", "gptd")
 LABELS = {"morvm_egreedy": "moRVM-RL, ε-greedy", "morvm_softmax": "moRVM-RL, softmax", "gptd": "online GPTD"}
 PAPER_RVS = {"morvm_egreedy": (19.6, 14, 25), "morvm_softmax": (17.5, 8, 28)}  # mean, min, max
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 30 primary-reading paper runs of 2026-12-15 (commit 3123879) and the readings' runs"
+PAPER_NOTES = """\
+- **moRVM-RL learns part of the task and then diverges** (primary reading: absorbing walls,
+  the reference implementation's guard): by episode 200 its greedy policy earns 46%
+  (ε-greedy) and 64% (softmax) of the reference controller's reward, and less at the end
+  (32%, 58%). Its final Q leaves the feasible [0, 100] in 9 and 10 runs of 10 (median
+  max |Q| 330), with RV pairs at kernel values up to 0.99 and weights up to 6e3: the TD fit
+  of near-collinear RVs diverges, as on the chain.
+- **Its RV counts match the dissertation's**: 17.5 (ε-greedy) and 20.0 (softmax) during
+  training against 19.6 and 17.5, inside the published ranges.
+- **Online GPTD learns** (99% of the reference at the end) with 60 bases, against the
+  text's "unsuccessful learning" with 41-45: C-3.4-gptd-fails fails under the primary
+  reading. GPTD's kernel width is ours (γ_k = 1, as the moRVM arms); the text gives none.
+- The other readings (walls the marble can leave, the stricter guard) are rendered above
+  once their sweeps have finished.
+"""
 PAPER_GPTD_BASES = (41, 45)
 # "keeps 41-45 bases" (pp. 47-48) is read as a final dictionary within ±25% of that range
 BASES_SLACK = 0.25
@@ -92,7 +109,7 @@ def arm_stats(history, arms):
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Rendered, plot_band
+    from sbrl.report import PaperNotes, Rendered, plot_band
 
     history = runs.metric_history(["reward", "greedy_reward", "n_rv", "reference_reward"])
     arms = [a for a in ARMS if a in runs.arms]
@@ -132,7 +149,8 @@ def report(runs):
     q_range = final_q_range(runs, "q_starts")
     for arm in stats:
         stats[arm]["q_range"] = q_range.get(arm)
-    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats, runs))
+    return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats, runs),
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
 
 
 def _pct(x):
