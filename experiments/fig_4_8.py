@@ -63,7 +63,7 @@ def report(runs):
     fig.suptitle(f"fig-4.8: Q(s, a) of RVM-RL on mountain car with its RVs (seed {first.seed}, {runs.profile})")
     fig.tight_layout()
 
-    cols = [c for c in runs.frame.columns if c.startswith("metrics.n_rv")] + ["metrics.actions_with_rvs"]
+    cols = sorted(c for c in runs.frame.columns if c.startswith("metrics.n_rv")) + ["metrics.actions_with_rvs"]
     data = runs.frame[["seed", *cols]].rename(columns=lambda c: c.replace("metrics.", ""))
     n_rv = data["n_rv"].to_numpy(float)                               # per run: RVs of the final target FA
     all_three = (data["actions_with_rvs"] == 3).to_numpy(float)       # per run: 1 if every action has RVs
