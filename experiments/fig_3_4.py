@@ -49,8 +49,12 @@ PAPER_NOTES = """\
 - **Online GPTD learns** (99% of the reference at the end) with 60 bases, against the
   text's "unsuccessful learning" with 41-45: C-3.4-gptd-fails fails under the primary
   reading. GPTD's kernel width is ours (γ_k = 1, as the moRVM arms); the text gives none.
-- The other readings (walls the marble can leave, the stricter guard) are rendered above
-  once their sweeps have finished.
+- **Walls the marble can leave** (`walls_clipped`, 30 runs) help ε-greedy (80% of the
+  reference by episode 200, 54% at the end; final Q outside the feasible range in 5 of 10
+  runs) and not softmax (39%, then 30%, diverged in 10 of 10, max |Q| 2e4): C-3.4-morvm-
+  learns still fails (0.39 [0.16, 0.64] for the worse selection). RV counts stay inside the
+  published ranges (18.5, 18.1) and GPTD still learns (100%, 65 bases).
+- The stricter guard (`guard_loose`) is rendered above once its sweep has finished.
 """
 PAPER_GPTD_BASES = (41, 45)
 # "keeps 41-45 bases" (pp. 47-48) is read as a final dictionary within ±25% of that range
