@@ -54,7 +54,11 @@ PAPER_NOTES = """\
   runs) and not softmax (39%, then 30%, diverged in 10 of 10, max |Q| 2e4): C-3.4-morvm-
   learns still fails (0.39 [0.16, 0.64] for the worse selection). RV counts stay inside the
   published ranges (18.5, 18.1) and GPTD still learns (100%, 65 bases).
-- The stricter guard (`guard_loose`) is rendered above once its sweep has finished.
+- **The stricter near-duplicate guard** (`guard_loose`, cosine 0.99) is the reading that
+  matters most: by episode 200 ε-greedy earns 84% and softmax 77% of the reference, the
+  largest kernel value between two RVs falls to 0.90-0.94 and fewer runs diverge (3 and 9 of
+  10). C-3.4-morvm-learns becomes inconclusive, 0.77 [0.66, 0.85] against 0.8; the RV
+  counts (16.0, 15.7) stay inside the published ranges.
 """
 PAPER_GPTD_BASES = (41, 45)
 # "keeps 41-45 bases" (pp. 47-48) is read as a final dictionary within ±25% of that range
