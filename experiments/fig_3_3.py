@@ -56,9 +56,9 @@ run = run_online_job
 def almost() -> float:
     """ "Almost optimal": the share of the optimal reward per step a greedy policy must earn,
     the threshold of C-3.3-small-learn in CATALOGUE.md (>= 0.9)."""
-    from sbrl.report.verdicts import thresholds
+    from sbrl.report.verdicts import threshold_value
 
-    return thresholds()["C-3.3-small-learn"].value
+    return threshold_value("C-3.3-small-learn")
 
 
 def size_of(arm: str) -> int:

@@ -71,9 +71,9 @@ run = run_online_job
 def good() -> float:
     """ "Good policy": the share of the reference controller's reward per step a greedy policy
     must earn, the threshold of C-3.4-morvm-learns in CATALOGUE.md (>= 0.8)."""
-    from sbrl.report.verdicts import thresholds
+    from sbrl.report.verdicts import threshold_value
 
-    return thresholds()["C-3.4-morvm-learns"].value
+    return threshold_value("C-3.4-morvm-learns")
 
 
 def _window_mean(steps, values, lo, hi):

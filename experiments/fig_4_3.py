@@ -178,12 +178,15 @@ def fit_notes(history, arm: str = "rvm") -> str:
     return ("- RVM-RL's fits: " + "; ".join(rows) + ".") if rows else ""
 
 
-def protocol_notes(runs, curves, bases, arms, accepted=None, history=None) -> str:
-    """The counts of these runs (from their params), the bases the kernel arms end with
-    (``bases``: arm → (steps, runs × steps) of ``n_rv``) and RVM-RL's filter record
-    (``accepted``, see :func:`filter_notes`): the data-derived notes of the minibatch
-    figures (fig-4.3, fig-4.6)."""
-    from sbrl.report import counted
+def protocol_notes(runs, curves, arms, history) -> str:
+    """The data-derived notes of the minibatch figures (fig-4.3, fig-4.6), from the runs'
+    params and metric ``history``: the counts of these runs, the bases the kernel arms end
+    with (``n_rv``), RVM-RL's filter record (``accepted``, :func:`filter_notes`) and its
+    fits (:func:`fit_notes`)."""
+    from sbrl.report import counted, curves_by_arm
+
+    bases = {a: c for a, c in curves_by_arm(history, "n_rv").items() if a in ("rvm", "gptd")}
+    accepted = curves_by_arm(history, "accepted").get("rvm")
 
     seeds = sorted({int(n) for n in runs.frame.groupby("arm").size()})
     per_arm = [f"{LABELS.get(a, a)} {runs.param('agent.n_minibatches', a)}" for a in arms if a in curves]
@@ -199,8 +202,9 @@ def protocol_notes(runs, curves, bases, arms, accepted=None, history=None) -> st
                     f"{'; '.join(ends)}. The dissertation's RVM-RL keeps 11.5 RVs on average (Table 4.1).")
     if accepted is not None:
         rows.append(filter_notes(accepted))
-    if history is not None and fit_notes(history):
-        rows.append(fit_notes(history))
+    fits = fit_notes(history)
+    if fits:
+        rows.append(fits)
     return "\n".join(rows)
 
 
@@ -242,8 +246,7 @@ def report(runs):
         stats[arm]["kinds"] = late_behaviour(values[:, 1:], flags, late)
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
     return Rendered(figure=fig, data=data, claims=_claims(stats, end, late),
-                    notes=protocol_notes(runs, curves, {a: rv_curves[a] for a in ("rvm", "gptd") if a in rv_curves},
-                                         ("rvm", "nn", "gptd"), curves_by_arm(history, "accepted").get("rvm"), history),
+                    notes=protocol_notes(runs, curves, ("rvm", "nn", "gptd"), history),
                     paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS))
 
 

@@ -62,9 +62,9 @@ def per_run_level(values, minibatch: int, window: int = WINDOW):
 
 def near_one() -> float:
     """What "near the optimal average reward of 1.0" means: C-4.6-rvm-balances's threshold."""
-    from sbrl.report.verdicts import thresholds
+    from sbrl.report.verdicts import threshold_value
 
-    return thresholds()["C-4.6-rvm-balances"].value
+    return threshold_value("C-4.6-rvm-balances")
 
 
 def report(runs):
@@ -91,9 +91,7 @@ def report(runs):
     ax.legend(fontsize=8, ncol=2)
     fig.tight_layout()
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
-    bases = {a: c for a, c in curves_by_arm(history, "n_rv").items() if a in ("rvm", "gptd")}
-    notes = protocol_notes(runs, curves, bases, ("rvm", "nn", "gptd"), curves_by_arm(history, "accepted").get("rvm"),
-                           history)
+    notes = protocol_notes(runs, curves, ("rvm", "nn", "gptd"), history)
     paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
 
     if not all(a in curves for a in LABELS):

@@ -173,11 +173,11 @@ def _claim(sv, rv, rv_missing, window, frame, sv_counts, rv_counts):
     """C-4.1-sparser from the per-run counts (``sv_counts``: critic + actor SVs of each SVR-RL
     run; ``rv_counts``: final RVs of each RVM-RL run of fig-4.3) and their statistics."""
     from sbrl.report import Claim, Evidence
-    from sbrl.report.verdicts import thresholds
+    from sbrl.report.verdicts import threshold_value
 
     # "at least ten times fewer" reads table 4.1's medians (§4.3, p. 62), 128.5 SVs vs 10.5
     # RVs, a ratio of 12
-    ratio = thresholds()["C-4.1-sparser"].value
+    ratio = threshold_value("C-4.1-sparser")
     text = f"RVM-RL's median count at least {ratio:g}x below the SVR agent's (paper: 128.5 SVs vs 10.5 RVs)"
     horizon = f"SV counts after {int(frame['minibatches'].max())} minibatches"
     bound = f"; each SVR keeps at most {window[0]} samples, so the count is at most {2 * window[0]}" if len(window) == 1 else ""

@@ -332,16 +332,21 @@ def plot_band(ax, steps, values, label: str, color=None, level: float = 0.95) ->
 # --------------------------------------------------------------------------------------
 # Rendering
 # --------------------------------------------------------------------------------------
-def experiment_modules() -> Dict[str, str]:
-    """figure id → experiment module, read from conf/experiment/*.yaml."""
+def _experiment_specs() -> Dict[str, Tuple[str, dict]]:
+    """figure id → (experiment name, its conf/experiment/<name>.yaml as plain data)."""
     import yaml
 
     out = {}
     for path in sorted((REPO_ROOT / "conf" / "experiment").glob("*.yaml")):
         data = yaml.safe_load(path.read_text()) or {}
         if data.get("figure") and data.get("module"):
-            out[str(data["figure"])] = str(data["module"])
+            out[str(data["figure"])] = (path.stem, data)
     return out
+
+
+def experiment_modules() -> Dict[str, str]:
+    """figure id → experiment module, read from conf/experiment/*.yaml."""
+    return {figure: str(data["module"]) for figure, (_, data) in _experiment_specs().items()}
 
 
 def claim_row(claim: Claim, limits: Dict[str, "Threshold"]) -> dict:
@@ -373,12 +378,10 @@ def claims_frame(claims: Iterable[Claim], scale: str, runs: int, reading: str = 
 
 def experiment_of(figure: str) -> str:
     """The experiment (conf/experiment/<name>.yaml) whose ``figure`` is ``figure``."""
-    import yaml
-
-    for path in sorted((REPO_ROOT / "conf" / "experiment").glob("*.yaml")):
-        if (yaml.safe_load(path.read_text()) or {}).get("figure") == figure:
-            return path.stem
-    raise LookupError(f"unknown figure {figure!r}")
+    specs = _experiment_specs()
+    if figure not in specs:
+        raise LookupError(f"unknown figure {figure!r}")
+    return specs[figure][0]
 
 
 @dataclass
@@ -499,16 +502,18 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     import matplotlib.pyplot as plt
 
     out_dir = output_dir(profile, out_dir)
-    modules = experiment_modules()
-    if figure not in modules:
-        raise LookupError(f"unknown figure {figure!r} (known: {', '.join(modules)})")
-    module = importlib.import_module(modules[figure])
+    specs = _experiment_specs()
+    if figure not in specs:
+        raise LookupError(f"unknown figure {figure!r} (known: {', '.join(specs)})")
+    experiment, spec = specs[figure]
+    module = importlib.import_module(str(spec["module"]))
     every = load_runs(figure, profile)
-    n_text = text_seeds(figure, profile)
+    # the text's number of runs per arm (seeds 0 .. n − 1) at this profile; None if unsaid
+    n_text = (spec.get("scales") or {}).get(profile, {}).get("runs")
     parts, extra, incomplete = [], [], []
     primary_seeds = every.under(PRIMARY).seeds_below(n_text).frame.groupby("arm")["seed"].nunique()
-    for reading in _rendered_readings(figure, every):
-        unchanged = _unchanged_arms(figure, every, reading)
+    for reading in _rendered_readings(experiment, every):
+        unchanged = _unchanged_arms(experiment, every, reading)
         runs_all = every.under(reading, unchanged)
         # the verdicts on the text's number of seeds; seeds beyond them (run to decide an
         # inconclusive claim) give extra rows, labelled (claims.csv column extra_seeds)
@@ -554,34 +559,23 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     return target
 
 
-def text_seeds(figure: str, profile: str) -> Optional[int]:
-    """The number of runs (seeds 0 .. n − 1) per arm the experiment's profile sweeps: the
-    text's 10 at paper scale (None if the experiment does not say)."""
-    from omegaconf import OmegaConf
-
-    spec = OmegaConf.load(REPO_ROOT / "conf" / "experiment" / f"{experiment_of(figure)}.yaml")
-    runs = OmegaConf.select(spec, f"scales.{profile}.runs", default=None)
-    return None if runs is None else int(runs)
-
-
-def _rendered_readings(figure: str, runs: Runs) -> List[str]:
+def _rendered_readings(experiment: str, runs: Runs) -> List[str]:
     """The readings to render: the experiment's own (its sweep's), primary first, that have
     runs; then any other reading found in the store."""
     from sbrl.app import readings_of
 
-    declared = readings_of(experiment_of(figure))
+    declared = readings_of(experiment)
     found = runs.readings
     return [r for r in declared if r in found] + [r for r in found if r not in declared]
 
 
-def _unchanged_arms(figure: str, runs: Runs, reading: str) -> List[str]:
+def _unchanged_arms(experiment: str, runs: Runs, reading: str) -> List[str]:
     """The arms of these runs that ``reading`` leaves as in the primary reading (their jobs
     were skipped; the primary runs stand in for them)."""
     from sbrl.app import ConfigError, reading_changes
 
     if reading == PRIMARY:
         return []
-    experiment = experiment_of(figure)
     unchanged = []
     for arm in runs.arms:
         try:

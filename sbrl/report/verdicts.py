@@ -22,6 +22,7 @@ threshold, positive when it is met, so that the claim holds when the smallest is
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import dataclass
@@ -158,10 +159,22 @@ def margins(*conditions: Tuple[float, str, float]) -> float:
 # --------------------------------------------------------------------------------------
 def thresholds(catalogue: Optional[Path] = None) -> Dict[str, Threshold]:
     """claim id → its threshold, read from the ``threshold`` column of CATALOGUE.md's claim
-    tables (rows whose threshold is ``—`` have none yet: chapters not reproduced)."""
+    tables (rows whose threshold is ``—`` have none yet: chapters not reproduced). Parsed
+    once per version of the file."""
     from sbrl.report import CATALOGUE
 
-    text = Path(catalogue or CATALOGUE).read_text(encoding="utf-8")
+    path = Path(catalogue or CATALOGUE)
+    return dict(_parse_thresholds(path, path.stat().st_mtime_ns))
+
+
+def threshold_value(claim_id: str) -> float:
+    """The number in a claim's threshold (``>= 0.9`` → 0.9), for a module that also draws it."""
+    return thresholds()[claim_id].value
+
+
+@functools.lru_cache(maxsize=4)
+def _parse_thresholds(path: Path, mtime_ns: int) -> Dict[str, Threshold]:
+    text = path.read_text(encoding="utf-8")
     out: Dict[str, Threshold] = {}
     header: Sequence[str] = ()
     for line in text.splitlines():
