@@ -253,6 +253,40 @@ def test_out_of_range_actions_are_clipped():
     np.testing.assert_array_equal(a, b)
     with pytest.raises(ValueError, match="action"):
         make().step(np.zeros(29))
+    c = run(np.full(30, np.inf), 3)  # inf is out of range too: clipped to 1
+    np.testing.assert_array_equal(c, b)
+
+
+def test_nan_action_is_refused_with_its_index():
+    a = np.zeros(30)
+    a[7] = np.nan
+    with pytest.raises(ValueError, match="NaN at index 7"):
+        make().step(a)
+
+
+def test_masses_are_the_settings_files_ten_digits():
+    # 1/(1 + 0.01 i), less 0.1 from i = 6 on and 0.2 at i = 10, to ten decimal places
+    expected = [round(1 / (1 + 0.01 * i) - (0.1 if i >= 6 else 0.0) - (0.1 if i == 10 else 0.0), 10)
+                for i in range(N1)]
+    np.testing.assert_allclose(oa.NODE_PAIR_MASSES, expected, rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("goal", [(20.0, 0.0), (0.0, -14.0), (10.0, 10.0)])
+def test_goal_outside_the_workspace_is_refused(goal):
+    with pytest.raises(ValueError, match="outside the arm's workspace"):
+        gym.make("sbrl/OctopusArm-v0", goals=(goal,))
+    with pytest.raises(ValueError, match="outside the arm's workspace"):
+        make().reset(options={"goal": goal})
+
+
+def test_no_node_leaves_the_workspace():
+    env = make()
+    rng = np.random.default_rng(1)
+    stretch = full("transverse")
+    for t in range(200):
+        env.step(stretch if t < 100 else rng.integers(0, 2, 30).astype(float))
+        p = env.unwrapped.node_positions()
+        assert np.hypot(p[:, 0] - oa.WORKSPACE_CENTRE[0], p[:, 1] - oa.WORKSPACE_CENTRE[1]).max() <= oa.WORKSPACE_RADIUS
 
 
 # ---- task ---------------------------------------------------------------------------------------

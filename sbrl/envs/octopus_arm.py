@@ -15,12 +15,14 @@ from sbrl.envs.octopus_physics import compartment_areas, goal_touched, octopus_s
 
 # ---- the model's constants: the RL-Competition 2009 octopus settings.xml ----------------------
 N_COMPARTMENTS = 10
-#: Node-pair masses, base (i = 0) to tip (i = 10), as published in the settings file.  They
+#: Node-pair masses, base (i = 0) to tip (i = 10), to the ten digits of the settings file.  They
 #: look like 1 / (1 + 0.01 i) with the leading digit lowered by 0.1 from i = 6 on (and by 0.2
-#: at i = 10); they are kept exactly as published.
+#: at i = 10); they are kept exactly as published.  The digits matter: the model is chaotic,
+#: and masses rounded to six digits move the node positions by ~1e-3 within two steps and by
+#: ~4e-2 within 60 (against trajectories of the competition's simulator).
 NODE_PAIR_MASSES = (
-    1.0, 0.990099, 0.980392, 0.970874, 0.961538, 0.952381,
-    0.843396, 0.834579, 0.825926, 0.817431, 0.709091,
+    1.0, 0.9900990099, 0.9803921569, 0.9708737864, 0.9615384615, 0.9523809524,
+    0.8433962264, 0.8345794393, 0.8259259259, 0.8174311927, 0.7090909091,
 )
 PRESSURE = 10.0  # constant-area pressure gain
 GRAVITY = 0.01  # g; gravity (0, -g m) everywhere, buoyancy (0, +g m) below the surface
@@ -41,6 +43,12 @@ DEFAULT_GOALS = ((4.0, 2.0),)
 #: Normalisation bounds (not enforced): positions x in [-2, 14], y in [-8, 8], velocities ±0.25.
 POSITION_BOUNDS = ((-2.0, 14.0), (-8.0, 8.0))
 VELOCITY_BOUND = 0.25
+#: The arm's workspace: the disc of this radius around the base midpoint (0, 0.5).  The farthest
+#: any node gets is 13.04, under full transverse contraction (which stretches the arm; the radius
+#: leaves half a unit beyond it); random activations reach 11.0.  A goal outside it can never be
+#: touched and is refused.
+WORKSPACE_CENTRE = (0.0, 0.5)
+WORKSPACE_RADIUS = 13.5
 
 _MUSCLES = ("dorsal", "transverse", "ventral")
 
@@ -91,6 +99,11 @@ def _check_goals(goals: Any) -> np.ndarray:
         raise ValueError(f"goals must be a non-empty sequence of (x, y) pairs, e.g. ((4, 2),), got {goals!r}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"goals must be finite, got {goals!r}")
+    far = np.hypot(arr[:, 0] - WORKSPACE_CENTRE[0], arr[:, 1] - WORKSPACE_CENTRE[1]) > WORKSPACE_RADIUS
+    if far.any():
+        g = tuple(float(v) for v in arr[np.argmax(far)])
+        raise ValueError(f"goal {g} is outside the arm's workspace (farther than {WORKSPACE_RADIUS:g} "
+                         f"from the base midpoint {WORKSPACE_CENTRE})")
     return arr
 
 
@@ -106,7 +119,8 @@ class OctopusArmEnv(gym.Env):
     cross-section i = 0..10; at rest U[i] = (i, 1), L[i] = (i, 0) (the arm lies straight to the
     right, unit-square compartments) with zero velocity.  Compartment c = 0..9 is the
     quadrilateral U[c], U[c+1], L[c+1], L[c].  The pair i = 0 is the fixed base.  Node-pair
-    masses ``NODE_PAIR_MASSES`` (both nodes of pair i have the same mass).
+    masses ``NODE_PAIR_MASSES``, to the settings file's ten digits (both nodes of pair i have
+    the same mass).
 
     Spaces
         observation ``Box(-inf, inf, (88,), float64)``: ``obs[4k:4k+4] = (x, y, vx, vy)`` of
@@ -116,7 +130,8 @@ class OctopusArmEnv(gym.Env):
         action ``Box(0, 1, (30,), float64)``: ``action[3c + j]`` is the activation of muscle j
         of compartment c (c = 0 at the base), j = 0 dorsal (U[c]-U[c+1]), 1 transverse
         (U[c+1]-L[c+1]), 2 ventral (L[c+1]-L[c]) -- the reference's order, without its two
-        base-rotation actions.  Values outside [0, 1] are clipped, as in the reference.
+        base-rotation actions.  Values outside [0, 1] (±inf included) are clipped, as in the
+        reference; an action of another shape or with a NaN is refused (``ValueError``).
 
     Dynamics (forces recomputed at every RK4 stage; see ``octopus_physics``):
         muscles ``F = (kA a + kP)(u - 0.4)`` for u = l/l0 > 0.4, plus damping kD times the
@@ -158,7 +173,9 @@ class OctopusArmEnv(gym.Env):
     seeded ``reset(seed=...)`` restarts the cycle at ``goals[0]``), or drawn uniformly with the
     env's ``np_random`` (``goal_order="random"``).  Figure 5.7 uses
     ``goals=((4, 2), (4, -2)), goal_in_obs=True``.  ``reset(options={"goal": (x, y)})`` sets
-    the goal of one episode without advancing the cycle.
+    the goal of one episode without advancing the cycle.  A goal must lie in the workspace, the
+    disc of radius ``WORKSPACE_RADIUS`` = 13.5 around the base midpoint (0, 0.5): the farthest
+    a node gets is 13.04, under full transverse contraction; a goal beyond it is refused.
 
     Rendering: ``render_mode="rgb_array"`` draws the arm's compartments (shaded by their mean
     activation, muscles from grey to red), the water surface, the base and the goal, as in
@@ -258,6 +275,8 @@ class OctopusArmEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (3 * N_COMPARTMENTS,):
             raise ValueError(f"action must have shape ({3 * N_COMPARTMENTS},), got {a.shape}")
+        if np.isnan(a).any():
+            raise ValueError(f"action contains NaN at index {int(np.flatnonzero(np.isnan(a))[0])}")
         np.clip(a.reshape(N_COMPARTMENTS, 3), 0.0, 1.0, out=self._activation)
         octopus_step(
             self.state, self._activation, self._mass, self.rest_areas, self._l0, self._ka,
