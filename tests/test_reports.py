@@ -157,7 +157,17 @@ def test_paper_runs_are_used_when_both_exist(smoke_store, dirs, tmp_path, monkey
                                                                                          index=False)
     before = snapshot(reports)
 
+    # the copies are 2 seeds per arm, the text's paper count is 10: an incomplete primary
+    # reading is not rendered over the committed report (a one-line note, not an error) ...
     assert main([FIGURE, "--no-mlflow"]) == 0
+    [line] = stderr_lines(capsys)
+    assert "primary reading's paper runs" in line and "incomplete" in line and "rvm 2 of 10" in line
+    assert "left as committed" in line
+    assert snapshot(reports) == before
+    with pytest.raises(report.IncompleteRuns):
+        report.render(FIGURE, log_to_mlflow=False)
+    # ... unless asked for, and then the report says so
+    assert main([FIGURE, "--no-mlflow", "--allow-incomplete"]) == 0
     claims = pd.read_csv(reports / FIGURE / "claims.csv")
     # the primary reading's runs (the copies of the smoke store's other reading are its RVM-RL runs)
     n_primary = len(report.load_runs(FIGURE, "paper").under(report.PRIMARY))
@@ -165,6 +175,7 @@ def test_paper_runs_are_used_when_both_exist(smoke_store, dirs, tmp_path, monkey
     assert claims["scale"].eq("paper").all() and claims[claims.primary]["runs"].eq(n_primary).all()
     readme = (reports / FIGURE / "README.md").read_text()
     assert f"Scale: **paper**, {n_primary} runs" in readme
+    assert "**Incomplete**: the primary reading lacks runs of the text's count (runs per arm: rvm 2 of 10" in readme
     # the hand-written notes, under a line naming the runs they were written for and the rendered ones
     assert "## Notes on the paper runs" in readme
     assert f"Written by hand for {fig_4_3.PAPER_NOTES_RUNS}" in readme

@@ -159,12 +159,15 @@ class OnlineSARSAAgent:
 
     # -- one update of Algorithm 1 ------------------------------------------------------
     def update(self, state: np.ndarray, action: int, target: float) -> None:
-        """Steps 3–4: refresh the RV targets, then train the FA on (x_t, y)."""
+        """Steps 3–4: refresh the RV targets, then train the FA on (x_t, y).
+
+        The sample goes in as float64 arrays, the FA's own types, which its input checks
+        pass through (a list would cost a scikit-learn ``check_array`` per step)."""
+        y = np.array([target], dtype=float)
         if self.layout == "per_action":
-            self.fa.partial_fit(np.atleast_2d(state), [target], output=int(action),
-                                refresh_targets=self.refresh_targets)
+            self.fa.partial_fit(np.atleast_2d(state), y, output=int(action), refresh_targets=self.refresh_targets)
         else:
-            self.fa.partial_fit(self.inputs.pairs(np.atleast_2d(state), [action]), [target],
+            self.fa.partial_fit(self.inputs.pairs(np.atleast_2d(state), [action]), y,
                                 refresh_targets=self.refresh_targets)
 
     def run_episode(self, n_steps: int) -> Dict[str, float]:

@@ -248,6 +248,18 @@ class NoRuns(LookupError):
         super().__init__(f"{figure}: no FINISHED {profile} runs in {store}")
 
 
+class IncompleteRuns(NoRuns):
+    """The primary reading lacks some of the text's runs (an arm with fewer seeds than the
+    profile's ``runs``, or none): rendering it would overwrite a report with a partial one.
+    ``render(..., allow_incomplete=True)`` (``--allow-incomplete``) renders it anyway."""
+
+    def __init__(self, figure: str, profile: str, store: str, short: Dict[str, str]):
+        super().__init__(figure, profile, store, {})
+        self.short = short
+        LookupError.__init__(self, f"{figure}: the primary reading's {profile} runs in {store} are incomplete "
+                                   f"(runs per arm: {', '.join(f'{a} {t}' for a, t in short.items())})")
+
+
 class OutDirRefused(ValueError):
     """A smoke render aimed at ``reports/`` or at a directory holding paper-scale reports."""
 
@@ -487,12 +499,14 @@ def rerender_command(figure: str, profile: str, out_dir: Path) -> str:
 
 
 def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] = None,
-           log_to_mlflow: bool = True) -> Path:
+           log_to_mlflow: bool = True, allow_incomplete: bool = False) -> Path:
     """Render one figure's report from its FINISHED ``profile`` runs; returns its directory.
 
     ``out_dir`` defaults to ``reports/`` (paper) or ``outputs/smoke-reports/`` (smoke).
     Raises :class:`NoRuns` (nothing written: a committed report stays as it is) when the
-    figure has no such runs, :class:`OutDirRefused` for a smoke report aimed at paper reports.
+    figure has no such runs, :class:`IncompleteRuns` (a NoRuns) when an arm of its sweep has
+    fewer primary-reading runs than the text's (unless ``allow_incomplete``: the report then
+    says which are missing), :class:`OutDirRefused` for a smoke report aimed at paper reports.
     """
     import importlib
 
@@ -512,6 +526,13 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     n_text = (spec.get("scales") or {}).get(profile, {}).get("runs")
     parts, extra, incomplete = [], [], []
     primary_seeds = every.under(PRIMARY).seeds_below(n_text).frame.groupby("arm")["seed"].nunique()
+    if n_text is not None:
+        short = {arm: f"{primary_seeds.get(arm, 0)} of {n_text}" for arm in sweep_arms(spec)
+                 if primary_seeds.get(arm, 0) < int(n_text)}
+        if short and not allow_incomplete:
+            raise IncompleteRuns(figure, profile, tracking.tracking_uri(), short)
+        if short:
+            incomplete.append((PRIMARY, short))
     for reading in _rendered_readings(experiment, every):
         unchanged = _unchanged_arms(experiment, every, reading)
         runs_all = every.under(reading, unchanged)
@@ -557,6 +578,15 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     log.info("rendered %s (%s, %d runs, readings %s) to %s", figure, every.profile, len(every),
              ", ".join(p.reading for p in parts), target)
     return target
+
+
+def sweep_arms(spec: dict) -> List[str]:
+    """The arm names an experiment's sweep runs (``hydra.sweeper.params.arm``: a comma list of
+    ``<experiment>/<arm>``; a sweep without one runs the defaults list's arm)."""
+    listed = ((spec.get("hydra") or {}).get("sweeper") or {}).get("params", {}).get("arm")
+    if listed is None:
+        return []
+    return [a.strip().rsplit("/", 1)[-1] for a in str(listed).split(",") if a.strip()]
 
 
 def _rendered_readings(experiment: str, runs: Runs) -> List[str]:
@@ -665,6 +695,11 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
                   "not the dissertation (the paper-scale reports are in reports/).")
     others = parts[1:]
     lines = [f"# {figure} — {caption}", "", "![figure](figure.png)", "", scale, ""]
+    for reading, short in incomplete:
+        if reading == PRIMARY:  # rendered with allow_incomplete
+            lines += [f"**Incomplete**: the primary reading lacks runs of the text's count (runs per arm: "
+                      f"{', '.join(f'{a} {t}' for a, t in short.items())}); these verdicts are provisional "
+                      f"until `make reproduce-{figure}` has finished.", ""]
     if others:
         lines += ["Verdicts under the **primary reading** of the text (`reading=primary`: every ambiguous sentence "
                   "read as argued from the text, conf/reading/); the other readings are below.", ""]
@@ -697,11 +732,12 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
                 lines += [""] + notes
             if part.rendered.notes:
                 lines += ["", part.rendered.notes.strip().replace("## These runs", "These runs:")]
-    if incomplete:
+    not_yet = [(reading, short) for reading, short in incomplete if reading != PRIMARY]
+    if not_yet:
         lines += ["", "## Readings not rendered yet", ""]
         lines += [f"- `{reading}`: its sweep has not finished (runs per arm: "
                   f"{', '.join(f'{a} {t}' for a, t in short.items())}); `make reproduce-{figure}` resumes it."
-                  for reading, short in incomplete]
+                  for reading, short in not_yet]
     extra = claims[claims.extra_seeds.astype(bool)]
     if not extra.empty:
         lines += ["", "## With extra seeds", "",

@@ -32,6 +32,9 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default=None,
                         help="output directory (default: reports/ for paper, outputs/smoke-reports/ for smoke; "
                              "a smoke report is never written into reports/)")
+    parser.add_argument("--allow-incomplete", action="store_true",
+                        help="render a figure whose primary reading lacks some of the text's runs (the report "
+                             "says which); without it such a figure is not rendered and its report stays as it is")
     parser.add_argument("--no-mlflow", action="store_true", help="do not log the report as an MLflow run")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="[%(name)s][%(levelname)s] %(message)s")
@@ -49,7 +52,8 @@ def main(argv=None) -> int:
     failed = 0
     for figure in figures:
         try:
-            render(figure, profile=args.profile, out_dir=out_dir, log_to_mlflow=not args.no_mlflow)
+            render(figure, profile=args.profile, out_dir=out_dir, log_to_mlflow=not args.no_mlflow,
+                   allow_incomplete=args.allow_incomplete)
         except NoRuns as err:
             # no paper runs: the committed paper report is the right one, not an error; a
             # named figure without the smoke runs asked for is

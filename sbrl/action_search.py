@@ -1,0 +1,365 @@
+"""Continuous-action selection over a Q function of x = [s, a] (chapter 5).
+
+The greedy action maximises the estimate over a box of real-valued actions,
+
+    a*_t = argmax_a Q(s_t, a),        a ∈ [low, high]  (the octopus arm: [0, 1]^30),
+
+and chapter 5 gives two ways to approximate the argmax:
+
+- :class:`RVSampling` — **RV sampling** (§5.2.2, eq. 5.2): the candidates are the distinct
+  actions stored in the relevance vectors X^(RVM) = [s^(RVM), a^(RVM)]; one vectorised
+  prediction scores them all at s_t. Cost: one Q evaluation per distinct RV action.
+- :class:`GradientSearch` — **gradient action search** (§5.1): ascend Q(s_t, ·) by Møller's
+  SCG (:func:`sbrl.optim.scg.scg`) with the input gradient of the FA — for the RVM eq. 5.1,
+  ∂Q/∂a = −2γ (w ⊙ φ)ᵀ (a − a'), taken from the kernel object (its normalisation and, for
+  the product kernel of §5.2.3, the product rule: :meth:`sbrl.kernels.Kernel.gradient`); for
+  the neural network back-propagation to the action inputs, ∂Q/∂a = wᵀ ⊙ (1 − z²) v^(a)ᵀ
+  (§5.1.1, :meth:`sbrl.fa.nn.MLPQNetwork.input_gradient`).
+- :class:`RVStartedGradientSearch` — both: gradient search from every RV action, the best
+  end point kept. §5.4 proposes nothing this specific; it is the natural combination of the
+  chapter's two searches (RV actions "lead to local maxima", §5.2.2, and gradient search
+  climbs to the nearest one), offered as the chapter's future-work direction.
+
+Every search has one interface::
+
+    search.search(q_fa, state, rng, start=None) -> (action, q)   # a*, Q(s, a*)
+    search.select(q_fa, state, rng, start=None) -> action
+    search.max_q(q_fa, states, starts=None) -> (n,) max_a Q(s_i, a)  # Bellman targets
+
+``q_fa`` is any FA over [s, a] rows with ``predict`` — a fitted :class:`sbrl.fa.RVM`, the
+chapter's one RVM :class:`sbrl.fa.blended.BlendedRVM`, an :class:`~sbrl.fa.nn.MLPQNetwork` —
+or None (nothing learned yet: Q ≡ 0). The action columns are the last dim(a) inputs ("Since
+x = [sᵀ aᵀ], the last dim(a) columns are gradient for action search", §5.1.2).
+
+The empty model. "In the beginning, since the RVM-RL agent starts learning with no RV basis,
+the agent explores the world randomly" (§5.3): with no FA, or an RVM without kernel bases (so
+that Q does not depend on a), :meth:`search` returns a uniform random action from the box (the
+box centre when no ``rng`` is given), and :meth:`max_q` the constant Q.
+
+:class:`EpsilonGreedyActions` wraps a search into the ε-greedy policy: with probability ε a
+uniform random action in the box, otherwise the search's action.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple, Optional
+
+import numpy as np
+
+from sbrl.optim.scg import scg
+from sbrl.policies import EpsilonGreedy
+
+__all__ = ["ActionBox", "SearchResult", "ActionSearch", "RVSampling", "GradientSearch",
+           "RVStartedGradientSearch", "EpsilonGreedyActions", "rv_actions", "candidate_count",
+           "q_predict", "q_action_gradient"]
+
+
+@dataclass(frozen=True)
+class ActionBox:
+    """The box [low, high] of real-valued actions (a gymnasium ``Box`` action space)."""
+
+    low: np.ndarray
+    high: np.ndarray
+
+    def __post_init__(self) -> None:
+        low, high = np.asarray(self.low, dtype=float).ravel(), np.asarray(self.high, dtype=float).ravel()
+        if low.shape != high.shape or not np.all(np.isfinite(low) & np.isfinite(high)) or np.any(high <= low):
+            raise ValueError(f"an action box needs finite low < high of one shape (got {self.low!r}, {self.high!r})")
+        object.__setattr__(self, "low", low)
+        object.__setattr__(self, "high", high)
+
+    @classmethod
+    def from_space(cls, space) -> "ActionBox":
+        return cls(space.low, space.high)
+
+    @property
+    def dim(self) -> int:
+        return len(self.low)
+
+    @property
+    def centre(self) -> np.ndarray:
+        return (self.low + self.high) / 2.0
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """A uniform random action (one ``rng.uniform`` call of dim(a) draws)."""
+        return rng.uniform(self.low, self.high)
+
+    def contains(self, a) -> bool:
+        a = np.asarray(a, dtype=float)
+        return bool(np.all(a >= self.low) and np.all(a <= self.high))
+
+
+class SearchResult(NamedTuple):
+    action: np.ndarray
+    q: float
+
+
+# ----- what a search reads from an FA ------------------------------------------------------------
+def q_predict(q_fa, X: np.ndarray) -> np.ndarray:
+    """Q at each row of X ((n,)); 0 without an FA."""
+    if q_fa is None:
+        return np.zeros(len(X))
+    return np.asarray(q_fa.predict(X), dtype=float).ravel()
+
+
+def q_action_gradient(q_fa, X: np.ndarray, action_dim: int) -> np.ndarray:
+    """∂Q/∂a at each row of X, (n, dim(a)): the last dim(a) columns of the input gradient —
+    eq. 5.1 for an RVM (``predict_gradient``), back-propagation (§5.1.1) for the network
+    (``input_gradient``)."""
+    if q_fa is None:
+        return np.zeros((len(X), action_dim))
+    if hasattr(q_fa, "predict_gradient"):
+        G = q_fa.predict_gradient(X)
+    elif hasattr(q_fa, "input_gradient"):
+        G = q_fa.input_gradient(X)
+    else:
+        raise TypeError(f"{type(q_fa).__name__} gives no input gradient (predict_gradient or input_gradient)")
+    return np.asarray(G, dtype=float).reshape(len(X), -1)[:, -action_dim:]
+
+
+def rv_actions(q_fa, action_dim: int) -> np.ndarray:
+    """ã^(RVM): the action columns of the relevance vectors, duplicates removed, in the order
+    of their first occurrence (eq. 5.2: "the candidate actions are ã^(RVM) after removing
+    duplicate elements"); (0, dim(a)) for no FA or no bases. Duplicates are exact: the same
+    stored action taken in different states."""
+    rv = getattr(q_fa, "relevance_vectors_", None) if q_fa is not None else None
+    if rv is None or len(rv) == 0:
+        return np.zeros((0, action_dim))
+    A = np.asarray(rv, dtype=float)[:, -action_dim:]
+    _, first = np.unique(A, axis=0, return_index=True)
+    return A[np.sort(first)]
+
+
+def _has_bases(q_fa) -> bool:
+    """Whether Q can depend on the action: a network always, an RVM when it has kernel bases."""
+    if q_fa is None:
+        return False
+    rv = getattr(q_fa, "relevance_vectors_", None)
+    return rv is None or len(rv) > 0  # no relevance_vectors_ attribute: not a kernel model (the NN)
+
+
+def _rows(state: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """[s, a] rows: the one state beside each action."""
+    X = np.empty((len(actions), len(state) + actions.shape[1]))
+    X[:, : len(state)] = state
+    X[:, len(state):] = actions
+    return X
+
+
+# ----- the searches --------------------------------------------------------------------------------
+class ActionSearch:
+    """A continuous-action argmax over Q(s, ·) on an :class:`ActionBox`.
+
+    ``box`` may be left None at construction: the agent binds it to its env's action space."""
+
+    def __init__(self, box: Optional[ActionBox] = None):
+        self.box = box
+
+    def _box(self) -> ActionBox:
+        if self.box is None:
+            raise ValueError(f"{type(self).__name__} has no action box (set .box, or let the agent bind it)")
+        return self.box
+
+    def search(self, q_fa, state, rng: Optional[np.random.Generator] = None, start=None) -> SearchResult:
+        state = np.asarray(state, dtype=float).ravel()
+        box = self._box()
+        if not _has_bases(q_fa):  # nothing learned: Q(s, ·) is constant (§5.3's random start)
+            a = box.sample(rng) if rng is not None else box.centre
+            return SearchResult(a, float(q_predict(q_fa, _rows(state, a[None]))[0]))
+        return self._search(q_fa, state, None if start is None else np.asarray(start, dtype=float).ravel())
+
+    def select(self, q_fa, state, rng: Optional[np.random.Generator] = None, start=None) -> np.ndarray:
+        """a*_t for state s_t (``start``: the previous step's action, for the searches that use it)."""
+        return self.search(q_fa, state, rng, start).action
+
+    def max_q(self, q_fa, states, starts=None) -> np.ndarray:
+        """max_a Q(s_i, a) per row of ``states`` as this search finds it (the Q-learning target
+        y = r + γ max_a Q(s', a) uses the same search as acting); ``starts`` (n, dim(a)): each
+        search's start where it takes one. Per state by default; RV sampling is vectorised."""
+        states = np.atleast_2d(np.asarray(states, dtype=float))
+        out = np.empty(len(states))
+        for i, s in enumerate(states):
+            out[i] = self.search(q_fa, s, None, None if starts is None else starts[i]).q
+        return out
+
+    def _search(self, q_fa, state: np.ndarray, start: Optional[np.ndarray]) -> SearchResult:
+        raise NotImplementedError
+
+
+class RVSampling(ActionSearch):
+    """RV sampling (§5.2.2, eq. 5.2): a*_t = argmax over ã^(RVM) of Q_w(s_t, a).
+
+    The candidates are the distinct action parts of the FA's relevance vectors
+    (:func:`rv_actions`, cached while the FA's ``relevance_vectors_`` array is the same object);
+    all are scored by one ``predict`` call. Ties go to the first candidate (first RV). Needs an
+    FA with ``relevance_vectors_`` (an RVM); an FA without bases gives a random action.
+    """
+
+    def __init__(self, box: Optional[ActionBox] = None):
+        super().__init__(box)
+        self._cache = (None, None)  # (relevance_vectors_ array, its candidate actions)
+
+    def candidates(self, q_fa) -> np.ndarray:
+        rv = getattr(q_fa, "relevance_vectors_", None)
+        if rv is None:
+            raise TypeError(f"RV sampling needs an FA with relevance vectors (got {type(q_fa).__name__})")
+        if self._cache[0] is not rv:
+            self._cache = (rv, rv_actions(q_fa, self._box().dim))
+        return self._cache[1]
+
+    def _search(self, q_fa, state, start) -> SearchResult:
+        A = self.candidates(q_fa)
+        q = q_predict(q_fa, _rows(state, A))
+        best = int(np.argmax(q))
+        return SearchResult(A[best].copy(), float(q[best]))
+
+    def max_q(self, q_fa, states, starts=None) -> np.ndarray:
+        """max over ã^(RVM) of Q(s_i, a) for every state at once: one predict over the
+        (n · m) pairs, state-major."""
+        states = np.atleast_2d(np.asarray(states, dtype=float))
+        if not _has_bases(q_fa):  # Q does not depend on a: evaluate it at the box centre
+            centre = np.tile(self._box().centre, (len(states), 1))
+            return q_predict(q_fa, np.hstack([states, centre]))
+        A = self.candidates(q_fa)
+        n, m = len(states), len(A)
+        X = np.hstack([np.repeat(states, m, axis=0), np.tile(A, (n, 1))])
+        return q_predict(q_fa, X).reshape(n, m).max(axis=1)
+
+
+class GradientSearch(ActionSearch):
+    """Gradient action search (§5.1): maximise Q(s_t, a) over the box by SCG.
+
+    Parameters
+    ----------
+    box : ActionBox or None
+    max_iter : int, default=20
+        SCG iterations per search. The text gives none for the search; 20 is the iteration
+        limit chapter 4 uses for SCG training of the networks.
+    start : {"best_rv", "previous"}, default="best_rv"
+        Where the ascent starts — "the current greedy action": ``"best_rv"``, RV sampling's
+        choice (eq. 5.2) when the FA has relevance vectors, else the given ``start``;
+        ``"previous"``, the given ``start`` (the agent passes the previous step's action, as in
+        Lee & Anderson's search, ref. [57]). Without either: the centre of the box.
+
+    The box. SCG is unconstrained, so it optimises u ∈ ℝ^dim(a) with the bounded
+    reparameterisation a(u) = low + (high − low) · (1 + sin u)/2, which lies in the box for
+    every u (and reaches its faces, the "full contraction" 1 and "release" 0 of Figure 5.6, at
+    u = ±π/2 with zero slope, so a face is a smooth optimum rather than a kink). The chain rule
+    gives ∂Q/∂u = ∂Q/∂a ⊙ (high − low) cos(u)/2. A start on a face (where the slope vanishes)
+    is moved inwards by 1e-6 of the width. SCG accepts only steps that do not lower Q, and the
+    result is the better of the end point and the start, so the search never returns a lower
+    Q than its start.
+    """
+
+    #: how far a start on a face of the box is moved inwards (fraction of the width)
+    FACE_MARGIN = 1e-6
+
+    def __init__(self, box: Optional[ActionBox] = None, max_iter: int = 20, start: str = "best_rv"):
+        super().__init__(box)
+        if start not in ("best_rv", "previous"):
+            raise ValueError(f"start must be 'best_rv' or 'previous' (got {start!r})")
+        if int(max_iter) != max_iter or max_iter < 0:
+            raise ValueError(f"max_iter must be a non-negative integer (got {max_iter!r})")
+        self.max_iter = int(max_iter)
+        self.start = start
+        self._rv = RVSampling()
+
+    def _start(self, q_fa, state, start) -> np.ndarray:
+        if self.start == "best_rv" and getattr(q_fa, "relevance_vectors_", None) is not None:
+            self._rv.box = self.box
+            return self._rv._search(q_fa, state, None).action
+        return self._box().centre if start is None else start
+
+    def _search(self, q_fa, state, start) -> SearchResult:
+        return self.ascend(q_fa, state, self._start(q_fa, state, start))
+
+    def ascend(self, q_fa, state: np.ndarray, a0: np.ndarray) -> SearchResult:
+        """SCG ascent of Q(s, a(u)) from a0 (see the class docstring for a(u))."""
+        box = self._box()
+        lo, width = box.low, box.high - box.low
+        ds, da = len(state), box.dim
+        a0 = np.clip(np.asarray(a0, dtype=float).ravel(), box.low, box.high)
+        x = np.empty((1, ds + da))
+        x[0, :ds] = state
+
+        def action(u):
+            return np.clip(lo + width * (1.0 + np.sin(u)) / 2.0, box.low, box.high)
+
+        def neg_q(u):  # SCG minimises
+            x[0, ds:] = action(u)
+            return -float(q_predict(q_fa, x)[0])
+
+        def neg_grad(u):
+            x[0, ds:] = action(u)
+            return -q_action_gradient(q_fa, x, da)[0] * width * np.cos(u) / 2.0
+
+        z0 = np.clip(2.0 * (a0 - lo) / width - 1.0, -1.0 + 2 * self.FACE_MARGIN, 1.0 - 2 * self.FACE_MARGIN)
+        res = scg(neg_q, neg_grad, np.arcsin(z0), max_iter=self.max_iter)
+        a_end, q_end = action(res.x), -float(res.f)
+        x[0, ds:] = a0
+        q0 = float(q_predict(q_fa, x)[0])
+        return SearchResult(a0.copy(), q0) if q0 >= q_end else SearchResult(a_end, q_end)
+
+
+class RVStartedGradientSearch(GradientSearch):
+    """Gradient search from every RV action (ã^(RVM), eq. 5.2's candidates), best end kept.
+
+    Each ascent ends no lower than its start, so the result is at least RV sampling's Q.
+    ``max_starts``: only the that many best-scoring RV actions start an ascent (None: all);
+    the given ``start`` (previous action), if any, is one more start. Without RVs it is
+    :class:`GradientSearch` from the given start (or the box centre).
+    """
+
+    def __init__(self, box: Optional[ActionBox] = None, max_iter: int = 20, max_starts: Optional[int] = None):
+        super().__init__(box, max_iter=max_iter, start="previous")
+        if max_starts is not None and (int(max_starts) != max_starts or max_starts < 1):
+            raise ValueError(f"max_starts must be a positive integer or None (got {max_starts!r})")
+        self.max_starts = None if max_starts is None else int(max_starts)
+
+    def _search(self, q_fa, state, start) -> SearchResult:
+        starts = np.zeros((0, self._box().dim))
+        if getattr(q_fa, "relevance_vectors_", None) is not None:
+            self._rv.box = self.box
+            starts = self._rv.candidates(q_fa)
+            if self.max_starts is not None and len(starts) > self.max_starts:
+                q = q_predict(q_fa, _rows(state, starts))
+                starts = starts[np.argsort(-q, kind="stable")[: self.max_starts]]
+        if start is not None:
+            starts = np.vstack([starts, start[None]])
+        if len(starts) == 0:
+            starts = self._box().centre[None]
+        best = None
+        for a0 in starts:
+            r = self.ascend(q_fa, state, a0)
+            if best is None or r.q > best.q:
+                best = r
+        return best
+
+
+class EpsilonGreedyActions:
+    """ε-greedy over a continuous action box: with probability ε a uniform random action in
+    the box (exploration), otherwise the search's greedy action. ε follows an
+    :class:`sbrl.policies.EpsilonGreedy` schedule (``advance()`` once per episode)."""
+
+    def __init__(self, search: ActionSearch, exploration: EpsilonGreedy):
+        self.search = search
+        self.exploration = exploration
+
+    @property
+    def epsilon(self) -> float:
+        return self.exploration.epsilon
+
+    def advance(self) -> None:
+        self.exploration.advance()
+
+    def select(self, q_fa, state, rng: np.random.Generator, start=None) -> np.ndarray:
+        """One draw decides explore/exploit (always), then one ``box.sample`` when exploring."""
+        if rng.random() < self.exploration.epsilon:
+            return self.search._box().sample(rng)
+        return self.search.select(q_fa, state, rng, start)
+
+
+def candidate_count(q_fa, action_dim: int) -> int:
+    """|ã^(RVM)|: the number of distinct RV actions (Figure 5.6 counts two in 21 RVs)."""
+    return int(len(rv_actions(q_fa, action_dim)))
