@@ -16,9 +16,9 @@ and chapter 5 gives two ways to approximate the argmax:
   the neural network back-propagation to the action inputs, ∂Q/∂a = wᵀ ⊙ (1 − z²) v^(a)ᵀ
   (§5.1.1, :meth:`sbrl.fa.nn.MLPQNetwork.input_gradient`).
 - :class:`RVStartedGradientSearch` — both: gradient search from every RV action, the best
-  end point kept. §5.4 proposes nothing this specific; it is the natural combination of the
-  chapter's two searches (RV actions "lead to local maxima", §5.2.2, and gradient search
-  climbs to the nearest one), offered as the chapter's future-work direction.
+  end point kept: the chapter's future work, "we can combine Equation (5.1) and Equation
+  (5.2) by using the RV actions as starting position for gradient search for improved
+  learning performance in early stage" (§5.4).
 
 Every search has one interface::
 
@@ -306,7 +306,7 @@ class RVStartedGradientSearch(GradientSearch):
     """Gradient search from every RV action (ã^(RVM), eq. 5.2's candidates), best end kept.
 
     Each ascent ends no lower than its start, so the result is at least RV sampling's Q.
-    ``max_starts``: only the that many best-scoring RV actions start an ascent (None: all);
+    ``max_starts``: only that many best-scoring RV actions start an ascent (None: all);
     the given ``start`` (previous action), if any, is one more start. Without RVs it is
     :class:`GradientSearch` from the given start (or the box centre).
     """

@@ -115,7 +115,7 @@ def test_rvm_action_gradient_equals_finite_differences(kernel):
     rng = np.random.default_rng(4)
     X = np.hstack([rng.uniform(-1, 1, (40, DS)), rng.uniform(0, 1, (40, DA))])
     y = np.sin(3 * X[:, 0]) + np.cos(4 * X[:, DS]) * X[:, DS + 1]
-    fitted = RVM(kernel=kernel(), max_iter=200).fit(X, y)
+    fitted = RVM(kernel=kernel()).fit(X, y)
     blended = random_model(kernel(), seed=5)
     for q in (fitted, blended):
         for x in X[:4]:
