@@ -474,6 +474,7 @@ def register_configs() -> None:
     cs.store(group="agent", name="online_schema", node=OnlineAgentConf)
     cs.store(group="evaluation", name="evaluation_schema", node=EvaluationConf)
     cs.store(group="agent", name="svr_actor_critic_schema", node=SVRActorCriticConf)
+    cs.store(group="agent", name="replay_rvm_schema", node=ReplayRVMRLConf)
     cs.store(group="agent", name="online_sarsa_schema", node=OnlineSARSAConf)
     cs.store(group="fa", name="orvm_rl", node=OnlineRVMRLConf)
     cs.store(group="fa", name="morvm_rl", node=MultiOutputRVMRLConf)
@@ -531,6 +532,76 @@ def validate(cfg: DictConfig) -> None:
                 OmegaConf.to_object(node)  # runs the dataclass's __post_init__ checks
             except ConfigValueError as err:
                 raise ConfigValueError(f"{group}.{err.key}", err.message) from None
+    _check_env_kwargs(cfg.get("env"))
+
+
+def _check_env_kwargs(env_cfg) -> None:
+    """Values given in ``env.kwargs`` are checked by the env itself (e.g. an octopus goal
+    outside the arm's workspace): build it once, so that a bad one is a one-line config error
+    before any run is created. Envs without kwargs keep their (valid) defaults: not built."""
+    if not isinstance(env_cfg, DictConfig) or not env_cfg.get("kwargs"):
+        return
+    from sbrl.agents.common import make_env
+
+    try:
+        make_env(env_cfg).close()
+    except (ValueError, TypeError) as err:
+        raise ConfigValueError("env.kwargs", f"rejected by {env_cfg.id}: {str(err).splitlines()[0]}") from None
+
+
+# --------------------------------------------------------------------------------------
+# Chapter 5's one-RVM RVM-RL over continuous actions (conf/agent/replay_rvm.yaml)
+# --------------------------------------------------------------------------------------
+#: The continuous-action searches of :mod:`sbrl.action_search` by config name.
+SEARCHES = ("rv_sampling", "gradient", "rv_gradient")
+
+
+@dataclass
+class ReplayRVMRLConf:
+    """:class:`sbrl.agents.replay_rvm.ReplayRVMAgent`: one FA trained after every batch on
+    the batch plus the replayed snapshot memory (§5.2.1), greedy actions by ``search``
+    (``rv_sampling``: eq. 5.2; ``gradient``: SCG on the FA's input gradient, §5.1;
+    ``rv_gradient``: gradient search from every RV action, §5.4)."""
+
+    kind: str = "replay_rvm"
+    discount: float = 0.99
+    n_episodes: int = 200
+    max_episode_steps: Optional[int] = None  # None: the env's registered limit
+    batch: Any = "episode"        # "episode" or a number of steps per fit
+    search: str = "rv_sampling"   # SEARCHES
+    search_start: str = "best_rv"  # gradient: best_rv (RV sampling's choice) | previous (the last action)
+    search_iterations: int = 20   # SCG iterations per gradient search
+    search_max_starts: Optional[int] = None  # rv_gradient: at most this many RV actions (None: all)
+    filter: str = "accept_all"    # sbrl.heuristics.FILTERS
+    filter_threshold: float = 1.0
+    blend: str = "union"          # union (the one RVM, w <- (1 - c) w + c w_new) | replace (the network)
+    blend_c: float = 0.6
+    blend_discarded: str = "zero"
+    transfer: str = "latest"      # the snapshot memory: latest | accumulated | none
+    replay_as_initial_basis: bool = False
+    warm_start: bool = False
+
+    def __post_init__(self) -> None:
+        from sbrl.heuristics import BLENDS, FILTERS, TRANSFERS
+
+        _require(0 <= self.discount <= 1, "discount", f"must be in [0, 1] (got {self.discount})")
+        _positive(self, "n_episodes", "search_iterations")
+        _require(self.batch == "episode" or (isinstance(self.batch, int) and not isinstance(self.batch, bool)
+                                             and self.batch >= 1),
+                 "batch", f"must be 'episode' or a positive number of steps (got {self.batch!r})")
+        _require(self.search in SEARCHES, "search", f"must be one of {', '.join(SEARCHES)} (got {self.search!r})")
+        _require(self.search_start in ("best_rv", "previous"), "search_start",
+                 f"must be best_rv or previous (got {self.search_start!r})")
+        _require(self.max_episode_steps is None or self.max_episode_steps >= 1, "max_episode_steps",
+                 f"must be >= 1 (got {self.max_episode_steps})")
+        _require(self.search_max_starts is None or self.search_max_starts >= 1, "search_max_starts",
+                 f"must be >= 1 (got {self.search_max_starts})")
+        _require(0 < self.blend_c <= 1, "blend_c", f"must be in (0, 1] (got {self.blend_c})")
+        _positive(self, "filter_threshold")
+        for key, table in (("filter", FILTERS), ("blend", BLENDS), ("transfer", TRANSFERS),
+                           ("blend_discarded", ("fade", "zero"))):
+            value = getattr(self, key)
+            _require(value in table, key, f"must be one of {sorted(table)} (got {value!r})")
 
 
 # --------------------------------------------------------------------------------------

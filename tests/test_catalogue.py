@@ -2,9 +2,10 @@
 
 - every claim id of every experiment module's CLAIMS is listed in CATALOGUE.md under that
   figure's section, and a reproduced figure's section lists no id its module lacks;
-- every figure with an experiment module has a section marked reproduced, and only those;
-- a reproduced section names its make target (in the Makefile's FIGURES) and links its
-  report;
+- every figure with an experiment module has a section marked reproduced (with a paper
+  report) or implemented (runnable, no paper report yet), and only those;
+- such a section names its make target (in the Makefile's FIGURES); a reproduced one links
+  its report;
 - CATALOGUE.md points nowhere outside the repo.
 """
 
@@ -24,7 +25,8 @@ CATALOGUE = ROOT / "CATALOGUE.md"
 SECTION = re.compile(r"^###\s+(\S+)\s+—", re.M)          # "### fig-3.1 — title"
 CLAIM_ROW = re.compile(r"^\|\s*(C-[^\s|]+)\s*\|", re.M)  # "| C-3.1-rv-order | ..."
 CLAIM_ID = re.compile(r"^C-[0-9]+\.[0-9]+-[a-z0-9]+(?:-[a-z0-9]+)*$")
-STATUS = re.compile(r"^\*\*Status:\*\*\s*(reproduced|not yet|illustration)\b", re.M)
+STATUS = re.compile(r"^\*\*Status:\*\*\s*(reproduced|implemented|not yet|illustration)\b", re.M)
+RUNNABLE = ("reproduced", "implemented")
 TARGET = re.compile(r"`make (reproduce-[^\s`]+)`")
 LINK = re.compile(r"\]\(([^)\s]+)\)")
 
@@ -94,18 +96,19 @@ def test_claim_ids_well_formed_and_unique():
             assert CLAIM_ID.match(claim), f"{figure}: malformed claim id {claim!r} in CLAIMS"
 
 
-def test_reproduced_sections_are_exactly_the_implemented_figures():
+def test_runnable_sections_are_exactly_the_implemented_figures():
     sections = _sections()
-    reproduced = {f for f, body in sections.items() if _status(body) == "reproduced"}
-    assert reproduced == set(experiment_modules()), (
-        f"marked reproduced without a module: {sorted(reproduced - set(experiment_modules()))}; "
-        f"module without a reproduced section: {sorted(set(experiment_modules()) - reproduced)}")
+    runnable = {f for f, body in sections.items() if _status(body) in RUNNABLE}
+    assert runnable == set(experiment_modules()), (
+        f"marked reproduced/implemented without a module: {sorted(runnable - set(experiment_modules()))}; "
+        f"module without a reproduced/implemented section: {sorted(set(experiment_modules()) - runnable)}")
 
 
-def test_reproduced_sections_name_a_make_target_and_link_their_report():
+def test_runnable_sections_name_a_make_target_and_reproduced_ones_link_their_report():
     figures = _makefile_figures()
     for figure, body in _sections().items():
-        if _status(body) != "reproduced":
+        status = _status(body)
+        if status not in RUNNABLE:
             continue
         targets = TARGET.findall(body)
         assert f"reproduce-{figure}" in targets, f"{figure}: no `make reproduce-{figure}` in its section"
@@ -113,7 +116,10 @@ def test_reproduced_sections_name_a_make_target_and_link_their_report():
             name = target[len("reproduce-"):]
             assert name in figures, f"{figure}: `make {target}` is not in the Makefile's FIGURES"
         report = f"reports/{figure}/README.md"
-        assert report in LINK.findall(body), f"{figure}: its section does not link {report}"
+        if status == "reproduced":
+            assert report in LINK.findall(body), f"{figure}: its section does not link {report}"
+        else:  # implemented: no paper report yet, so no link to one
+            assert not (ROOT / report).exists(), f"{figure} has a paper report: mark it reproduced and link it"
 
 
 @pytest.mark.parametrize("forbidden", ["../", "/work/", "REPRODUCTION.md"])

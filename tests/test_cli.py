@@ -54,6 +54,10 @@ BAD_INPUT = [
     (["experiment=fig_3_1", "arm=fig_4_3/rvm"], ["arm", "'fig_4_3/rvm'", "fig_4_3", *arms("fig_3_1")]),
     (["-m", "experiment=fig_3_1", "arm=fig_3_1/orvm,fig_3_1/nosuch"], ["'fig_3_1/nosuch'", *arms("fig_3_1")]),
     (["-m", "experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm,fig_4_3/rvm"], ["'fig_4_3/rvm'", "fig_4_3"]),
+    # chapter 5: an unknown action search, a bad batch, a goal the arm cannot reach
+    (["experiment=fig_5_5", "agent.search=newton"], ["agent.search", "'newton'", "rv_sampling"]),
+    (["experiment=fig_5_5", "agent.batch=0"], ["agent.batch"]),
+    (["experiment=fig_5_5", "+env.kwargs.goals=[[30,0]]"], ["env.kwargs", "(30.0, 0.0)", "workspace"]),
 ]
 
 

@@ -1,0 +1,203 @@
+"""Octopus arm, one goal: RVM-RL with one RVM, relevant experience replay and RV sampling
+(Figure 5.5, section 5.3), against the network with gradient action search.
+
+The agent is :class:`sbrl.agents.replay_rvm.ReplayRVMAgent` (§5.2.1): one fit per episode on
+the episode's samples plus the replayed snapshot memory, the fit's weights blended into the
+one RVM with c = 0.6, greedy actions by the arm's search (:mod:`sbrl.action_search`):
+
+- ``rv_sampling`` — the dissertation's: argmax of Q(s, a) over the distinct actions of the
+  current RVs (eq. 5.2); uniform random actions with probability ε;
+- ``nn_gradient`` — the comparison the text makes ("comparable to our previous continuous
+  action search with neural networks [57]"): a 20-20 tanh network on [s, a] trained by SCG,
+  its greedy action found by SCG on ∂Q/∂a (§5.1.1) from the previous action;
+- ``rv_gradient`` — §5.4's proposal: gradient search on the RVM from every RV action.
+
+Each episode logs its steps, its total reward, the RV count and the distinct RV actions, and
+the time per action selection (C-5.5-cheap-search). The final FA is logged (``target.npz``)
+for fig-5.6.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from hydra.utils import instantiate
+from omegaconf import DictConfig
+from tqdm import tqdm
+
+from sbrl import heuristics
+from sbrl.agents.common import make_env
+from sbrl.seeding import child_seed, rng
+
+log = logging.getLogger(__name__)
+
+CLAIMS = ("C-5.5-converges", "C-5.5-reaches-goal", "C-5.5-cheap-search")
+LABELS = {"rv_sampling": "RVM-RL, RV sampling (eq. 5.2)", "nn_gradient": "NN, gradient action search (§5.1.1)",
+          "rv_gradient": "RVM-RL, gradient search from the RV actions (§5.4)"}
+COLORS = {"rv_sampling": "tab:blue", "nn_gradient": "tab:orange", "rv_gradient": "tab:green"}
+PAPER_STEPS = 137  # "it finds a good solution to reach the goal in 137 steps" (§5.3)
+SETTLED_FROM = 50  # "after 50 episodes of experience the transient curve quickly converges" (§5.3)
+WINDOW = 10        # the last episodes that make "the learned policy"
+
+
+# ----- the job -------------------------------------------------------------------------
+def state_action_bounds(env) -> list:
+    """[lower, upper] of x = [s, a]: the env's normalisation bounds of the state, then the
+    action box (the FA's input standardisation, sbrl.kernels)."""
+    s_low, s_high = env.unwrapped.state_bounds
+    box = env.action_space
+    return [np.concatenate([s_low, box.low]).tolist(), np.concatenate([s_high, box.high]).tolist()]
+
+
+def build_search(a: DictConfig):
+    from sbrl.action_search import GradientSearch, RVSampling, RVStartedGradientSearch
+
+    if a.search == "rv_sampling":
+        return RVSampling()
+    if a.search == "gradient":
+        return GradientSearch(max_iter=int(a.search_iterations), start=str(a.search_start))
+    return RVStartedGradientSearch(max_iter=int(a.search_iterations), max_starts=a.search_max_starts)
+
+
+def build_agent(cfg: DictConfig):
+    from sbrl.agents.replay_rvm import ReplayRVMAgent
+
+    a = cfg.agent
+    env = make_env(cfg.env)
+    overrides = {}
+    if "bounds" in cfg.fa and cfg.fa.bounds is None:
+        overrides["bounds"] = state_action_bounds(env)
+    if "random_state" in cfg.fa:
+        overrides["random_state"] = child_seed(cfg.seed, "fa")
+    fa = instantiate(cfg.fa, **overrides)
+    filter_cls = heuristics.FILTERS[a.filter]
+    filter_ = filter_cls(a.filter_threshold) if issubclass(filter_cls, heuristics.RMSEFilter) else filter_cls()
+    blend = (heuristics.BLENDS[a.blend](a.blend_c, discarded=a.blend_discarded) if a.blend == "union"
+             else heuristics.BLENDS[a.blend]())
+    return ReplayRVMAgent(
+        env=env, fa=fa, search=build_search(a), exploration=instantiate(cfg.exploration),
+        filter=filter_, blend=blend, transfer=heuristics.TRANSFERS[a.transfer](),
+        rng=rng(cfg.seed, "exploration"), env_seed=child_seed(cfg.seed, "env"), gamma=a.discount,
+        batch=a.batch, replay_as_initial_basis=a.replay_as_initial_basis, warm_start=a.warm_start,
+        max_episode_steps=a.max_episode_steps)
+
+
+def run(cfg: DictConfig, run) -> None:
+    """Learn for ``agent.n_episodes`` episodes; log every episode and the final FA."""
+    from sbrl.agents.replay_rvm import run_episodes
+
+    agent = build_agent(cfg)
+    n = int(cfg.agent.n_episodes)
+    with tqdm(total=n, desc=f"{cfg.figure} {cfg.arm} seed={cfg.seed}", leave=False, disable=None) as bar:
+        history = run_episodes(agent, n, run.log_metrics, progress=bar)
+    if agent.q is not None:
+        run.log_model("target", agent.q)
+    steps = [h["steps"] for h in history]
+    log.info("%s seed=%d: last %d episodes %.1f steps (reached %d of them)", cfg.arm, cfg.seed, min(WINDOW, n),
+             np.mean(steps[-WINDOW:]), int(sum(h["reached_goal"] for h in history[-WINDOW:])))
+
+
+# ----- the report ----------------------------------------------------------------------
+def threshold(claim_id: str) -> float:
+    from sbrl.report.verdicts import threshold_value
+
+    return threshold_value(claim_id)
+
+
+def per_run(history, arm: str, key: str) -> np.ndarray:
+    """(runs, episodes) of one metric of one arm, episodes 1..n (runs cut to common length)."""
+    from sbrl.report import curves_by_arm
+
+    curves = curves_by_arm(history[history.arm == arm], key)
+    return curves[arm][1] if arm in curves else np.zeros((0, 0))
+
+
+def report(runs):
+    import matplotlib.pyplot as plt
+
+    from sbrl.report import Claim, Evidence, Rendered
+
+    keys = ["steps", "total_reward", "reached_goal", "n_rv", "n_rv_actions", "time_action_selection_per_step",
+            "time_fit", "accepted"]
+    history = runs.metric_history(keys)
+    arms = [a for a in LABELS if a in set(history.arm)]
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))
+    for ax, key, ylabel in ((axes[0], "steps", "steps per episode"), (axes[1], "total_reward", "total reward")):
+        for arm in arms:
+            v = per_run(history, arm, key)
+            x = np.arange(1, v.shape[1] + 1)
+            ax.plot(x, v.mean(axis=0), color=COLORS[arm], label=f"{LABELS[arm]}: mean")
+            ax.fill_between(x, v.min(axis=0), v.max(axis=0), color=COLORS[arm], alpha=0.15, linewidth=0,
+                            label="min–max over runs")
+        ax.set_xlabel("episode")
+        ax.set_ylabel(ylabel)
+    axes[0].axhline(PAPER_STEPS, color="grey", linestyle=":", linewidth=1, label=f"dissertation: {PAPER_STEPS} steps")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"fig-5.5: octopus arm, goal (4, 2) ({runs.profile}, {len(runs)} runs): mean with the min–max band "
+                 "(as the text draws it)", fontsize=10)
+    fig.tight_layout()
+    data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
+
+    if "rv_sampling" not in arms:
+        return Rendered(fig, data, [Claim(c, "", "needs the rv_sampling arm") for c in CLAIMS])
+    reached = per_run(history, "rv_sampling", "reached_goal")
+    steps = per_run(history, "rv_sampling", "steps")
+    n_ep = reached.shape[1]
+    start = min(SETTLED_FROM, max(n_ep - 1, 0))
+    w = min(WINDOW, n_ep)
+    settled = reached[:, start:].mean(axis=1)  # share of episodes after 50 that reach the goal
+    final_reach = reached[:, -w:].mean(axis=1)
+    final_steps = steps[:, -w:].mean(axis=1)
+    converges = Evidence(
+        statistic=f"each run's share of episodes {start + 1}-{n_ep} that reach the goal; mean over RV-sampling runs",
+        samples=(settled,), fn=lambda s: s.mean())
+    reaches = Evidence(
+        statistic=f"each run's share of its last {w} episodes that reach the goal; mean over RV-sampling runs",
+        samples=(final_reach,), fn=lambda s: s.mean())
+    claims = [
+        Claim("C-5.5-converges", "the step and reward curves settle after about 50 episodes",
+              f"{settled.mean():.2f} of episodes {start + 1}-{n_ep} reach the goal (runs: "
+              f"{', '.join(f'{x:.2f}' for x in np.sort(settled))})", evidence=converges),
+        Claim("C-5.5-reaches-goal", f"the learned policy reaches the goal ({PAPER_STEPS} steps)",
+              f"last {w} episodes: {final_reach.mean():.2f} reach the goal, {final_steps.mean():.0f} steps "
+              f"(best run {final_steps.min():.0f})", evidence=reaches,
+              note=f"steps per episode over the last {w}, per run: {', '.join(f'{x:.0f}' for x in final_steps)}"),
+    ]
+    t_rv = per_run(history, "rv_sampling", "time_action_selection_per_step").mean(axis=1)
+    if "nn_gradient" in arms:
+        t_nn = per_run(history, "nn_gradient", "time_action_selection_per_step").mean(axis=1)
+        nn_steps = per_run(history, "nn_gradient", "steps")[:, -w:].mean(axis=1)
+        cheap = Evidence(
+            statistic="each run's mean time per action selection; mean over NN gradient-search runs / mean over "
+                      "RV-sampling runs",
+            samples=(t_nn, t_rv), fn=lambda nn, rv: nn.mean() / rv.mean())
+        claims.append(Claim(
+            "C-5.5-cheap-search", "RV sampling selects actions far faster than NN gradient search, at comparable "
+            "learning performance",
+            f"{1e3 * t_rv.mean():.2f} ms (RV sampling) vs {1e3 * t_nn.mean():.2f} ms (NN gradient search) per action; "
+            f"last {w} episodes {final_steps.mean():.0f} vs {nn_steps.mean():.0f} steps",
+            evidence=cheap,
+            note="the interval decides the speed ratio; the learning performance beside it is the text's "
+                 "condition, read from the steps"))
+    else:
+        claims.append(Claim("C-5.5-cheap-search", "", "needs the nn_gradient arm"))
+    return Rendered(figure=fig, data=data, claims=claims, notes=arm_notes(history, arms))
+
+
+def arm_notes(history, arms) -> str:
+    lines = ["## Per arm", "", "| arm | runs | last-10 steps | reached (last 10) | RVs at the end | distinct RV actions "
+             "| ms per action selection | s per fit |", "|---|---|---|---|---|---|---|---|"]
+    for arm in arms:
+        steps = per_run(history, arm, "steps")
+        w = min(WINDOW, steps.shape[1])
+        reach = per_run(history, arm, "reached_goal")[:, -w:].mean()
+        n_rv = per_run(history, arm, "n_rv")
+        n_act = per_run(history, arm, "n_rv_actions")
+        t_sel = per_run(history, arm, "time_action_selection_per_step")
+        t_fit = per_run(history, arm, "time_fit")
+        rv = f"{n_rv[:, -1].mean():.1f}" if n_rv.size else "–"
+        act = f"{n_act[:, -1].mean():.1f}" if n_act.size else "–"
+        lines.append(f"| {arm} | {steps.shape[0]} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} | {act} | "
+                     f"{1e3 * t_sel.mean():.2f} | {t_fit.mean():.2f} |")
+    return "\n".join(lines)
