@@ -76,8 +76,9 @@ def final_values(history, keys):
     return last.join(steps).reset_index()
 
 
-def load_rvm(profile: str):
-    """(final n_rv per seed, n_rv history, None) of fig-4.3's rvm arm, or (None, None, why not)."""
+def load_rvm(profile: str, reading: str = PRIMARY):
+    """(final n_rv per seed, n_rv history, None) of fig-4.3's rvm arm under ``reading`` (the
+    text's seeds only), or (None, None, why not)."""
     from sbrl.report import load_runs
 
     try:
@@ -85,13 +86,45 @@ def load_rvm(profile: str):
     except LookupError as err:
         log.info("no RVM-RL runs to compare with: %s", err)
         return None, None, f"{RVM_FIGURE} has no FINISHED {profile} runs in this store; run `make reproduce-fig-4.3` first"
-    rvm = fig.frame[(fig.frame["arm"] == RVM_ARM) & (fig.frame["reading"] == PRIMARY)]
+    n_text = fig_4_3_runs(profile)
+    rvm = fig.frame[(fig.frame["arm"] == RVM_ARM) & (fig.frame["reading"] == reading)
+                    & (fig.frame["seed"] < n_text)]
     if rvm.empty:
         return None, None, f"{RVM_FIGURE} has no FINISHED {profile} runs of its {RVM_ARM} arm; run `make reproduce-fig-4.3` first"
     history = dataclasses.replace(fig, frame=rvm.reset_index(drop=True)).metric_history(["n_rv"])
     if history.empty:
         return None, None, f"the {RVM_FIGURE} {RVM_ARM} runs logged no n_rv"
     return final_values(history, ["n_rv"]), history, None
+
+
+def fig_4_3_runs(profile: str) -> int:
+    """The text's number of fig-4.3 runs per arm at ``profile`` (its extra seeds left out)."""
+    from sbrl.report import _experiment_specs
+
+    return int(_experiment_specs()[RVM_FIGURE][1]["scales"][profile]["runs"])
+
+
+def other_readings(sv_counts, profile: str) -> str:
+    """C-4.1-sparser's ratio with RVM-RL's RVs from each other reading of fig-4.3 that its
+    store holds for the rvm arm (the RV count moves with how RVs are transferred)."""
+    from sbrl.app import readings_of
+    from sbrl.report import Evidence
+    from sbrl.report.verdicts import interval
+
+    lines = []
+    for reading in readings_of("fig_4_3")[1:]:
+        rvm, _, missing = load_rvm(profile, reading)
+        if rvm is None or len(rvm) < fig_4_3_runs(profile):
+            continue  # not run, or the reading leaves RVM-RL as it is (its primary runs stand in)
+        rv = rvm["n_rv"].to_numpy(float)
+        ev = Evidence(statistic="", samples=(sv_counts, rv), fn=median_ratio)
+        lo, hi = interval(ev)
+        lines.append(f"- `{reading}`: RVs median {np.median(rv):.1f} (mean {rv.mean():.1f}, {len(rv)} runs), "
+                     f"median ratio {ev.value():.1f}x [{lo:.1f}, {hi:.1f}]")
+    if not lines:
+        return ""
+    return ("\n## RVM-RL's RVs under fig-4.3's other readings\n\nThe claim above takes fig-4.3's primary reading. "
+            "Its other readings change RVM-RL, and with it the RV count (same SVR runs):\n\n" + "\n".join(lines) + "\n")
 
 
 def report(runs):
@@ -156,8 +189,8 @@ def report(runs):
     window = sorted(set(sv["max_samples"].dropna().astype(int))) if "max_samples" in sv else []
     sv_counts, rv_counts = sv["n_sv"].to_numpy(float), None if rvm is None else rvm["n_rv"].to_numpy(float)
     claim = _claim(stats["n_sv"], rv_stats, rvm_missing, window, sv, sv_counts, rv_counts)
-    return Rendered(figure=fig, data=data, claims=[claim],
-                    notes=_notes(sv, window, runs))
+    notes = _notes(sv, window, runs) + (other_readings(sv_counts, runs.profile) if rvm is not None else "")
+    return Rendered(figure=fig, data=data, claims=[claim], notes=notes)
 
 
 def _fmt(s) -> str:
