@@ -233,3 +233,19 @@ def test_save_load_roundtrip_and_continue(tmp_path):
     np.testing.assert_allclose(a.predict(Xt), b.predict(Xt), atol=1e-12)
     with pytest.raises(ValueError, match="kernel"):
         GPTD(kernel=lambda A, B: A @ B.T).save_npz(tmp_path / "bad.npz")
+
+
+def test_kernel_cache_follows_reassigned_parameters_and_config_bounds():
+    """The RBF is built once per (γ, bounds) objects; bounds from a config (OmegaConf
+    lists) give the same bits as plain lists."""
+    from omegaconf import OmegaConf
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(30, 2))
+    bounds = [[-1.0, -1.0], [1.0, 1.0]]
+    rewards = rng.normal(size=29)
+    fits = [GPTD(gamma=2.0, bounds=b, nu=0.01).update_episode(X, rewards) for b in (bounds, OmegaConf.create(bounds))]
+    np.testing.assert_array_equal(fits[0].predict(X), fits[1].predict(X))
+    np.testing.assert_array_equal(fits[0]._k(X, X), rbf_kernel(X, X, 2.0, *bounds))
+    fits[0].set_params(gamma=5.0)
+    np.testing.assert_array_equal(fits[0]._k(X, X), rbf_kernel(X, X, 5.0, *bounds))

@@ -5,6 +5,7 @@ import pytest
 from sklearn.svm import SVR
 
 from sbrl.fa.svr import OnlineSVR
+from sbrl.kernels import RBFKernel
 
 
 def _data(n=200, seed=0, d=2):
@@ -168,3 +169,84 @@ def test_sklearn_clone():
     a = OnlineSVR(C=2.0, epsilon=0.05, gamma=0.7).fit(*_data(n=30))
     twin = clone(a)
     assert twin.get_params() == a.get_params() and twin.n_samples_ == 0
+
+
+def _next_event_vectorised(c, unlearn, q, target_c, C, eps, theta, h, dh, sets, side, S, rate, n):
+    """The bookkeeping step's event as the vectorised formulas find it (the implementation
+    before the compiled :func:`sbrl.fa.svr._next_event`): the oracle it must match."""
+    from sbrl.fa import svr as m
+
+    cand = []
+    offer = lambda L, kind, idx: cand.append((max(float(L), 0.0), kind, idx))
+    if unlearn:
+        if len(S):
+            offer(abs(theta[c]), m.C_DONE, c)
+    elif len(S):
+        if dh[c] * (target_c - h[c]) > 0:
+            offer((target_c - h[c]) / dh[c], m.C_S, c)
+        offer(C - q * theta[c], m.C_E, c)
+    else:
+        offer((target_c - h[c]) / dh[c], m.C_R, c)
+    if len(S):
+        th, plus = theta[S], side[S] > 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            L_up = np.where(rate > m._TINY, (np.where(plus, C, 0.0) - th) / rate, np.inf)
+            L_dn = np.where(rate < -m._TINY, (np.where(plus, 0.0, -C) - th) / rate, np.inf)
+        for L_all, to_E in ((L_up, plus), (L_dn, ~plus)):
+            j = int(np.argmin(L_all))
+            if np.isfinite(L_all[j]):
+                offer(L_all[j], m.S_E if to_E[j] else m.S_R, int(S[j]))
+    idx = np.arange(n)
+    other = (sets[:n] == m._E) | (sets[:n] == m._R)
+    other[c] = False
+    E, R = other & (sets[:n] == m._E), other & (sets[:n] == m._R)
+    groups = ((E & (theta[:n] > 0) & (dh > m._TINY), m.TO_LOWER), (E & (theta[:n] < 0) & (dh < -m._TINY), m.TO_UPPER),
+              (R & (dh > m._TINY), m.TO_UPPER), (R & (dh < -m._TINY), m.TO_LOWER))
+    for mask, kind in groups:
+        ii = idx[mask]
+        if ii.size:
+            L = ((eps if kind == m.TO_UPPER else -eps) - h[ii]) / dh[ii]
+            j = int(np.argmin(L))
+            offer(L[j], kind, int(ii[j]))
+    if not cand:
+        return None
+    w = int(np.argmin([L for L, _, _ in cand]))
+    return cand[w]
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_compiled_event_search_matches_the_vectorised_formulas(seed):
+    """Bit for bit the same step length, event and sample, ties included (coarse values
+    make ties between samples and between events frequent)."""
+    from sbrl.fa.svr import _next_event
+
+    rng = np.random.default_rng(seed)
+    n, C, eps = int(rng.integers(2, 30)), 1.0, 0.1
+    coarse = lambda size: rng.integers(-4, 5, size=size) / 4.0
+    sets = rng.integers(0, 3, size=n).astype(np.int8)
+    c = int(rng.integers(n))
+    sets[c] = -1
+    S = np.flatnonzero(sets == 1) if seed % 5 else np.zeros(0, dtype=np.int64)
+    sets[sets == 1] = 0 if not S.size else 1
+    theta, h, dh = coarse(n) * C, coarse(n) * eps * 3, coarse(n)
+    dh[c] = dh[c] or 0.5
+    side = rng.choice(np.array([-1, 1], dtype=np.int8), size=n)
+    rate = coarse(S.size)
+    q = float(rng.choice([-1.0, 1.0]))
+    for unlearn in (False, True):
+        got = _next_event(c, unlearn, q, -q * eps, C, eps, theta, h, dh, sets, side, S, rate, n)
+        want = _next_event_vectorised(c, unlearn, q, -q * eps, C, eps, theta, h, dh, sets, side, S, rate, n)
+        if want is None:  # no admissible step
+            assert got[1] < 0
+        else:
+            assert (float(got[0]), int(got[1]), int(got[2])) == want
+
+
+def test_kernel_cache_follows_reassigned_parameters():
+    X, y = _data(60)
+    model = OnlineSVR(C=5.0, epsilon=0.1, gamma=0.5).fit(X, y)
+    before = model.predict(X[:5])
+    np.testing.assert_array_equal(model.kernel_to_samples(X[3]), RBFKernel(gamma=0.5)(model.X_, X[3:4])[:, 0])
+    model.set_params(gamma=2.0)  # a new γ: the kernel is rebuilt (the model is no longer trained for it)
+    np.testing.assert_array_equal(model.kernel_to_samples(X[3]), RBFKernel(gamma=2.0)(model.X_, X[3:4])[:, 0])
+    assert not np.array_equal(model.predict(X[:5]), before)

@@ -47,6 +47,7 @@ from typing import Dict, Optional
 import numpy as np
 
 from sbrl.agents.common import StateActionInputs, as_state, make_env, state_bounds
+from sbrl.fa._base import single_threaded_blas
 
 #: The TD-target rules: SARSA (Algorithm 1) and Q-learning (the one-line variant).
 RULES = ("sarsa", "q_learning")
@@ -118,6 +119,8 @@ class OnlineSARSAAgent:
         self.env = make_env(env_cfg).unwrapped  # episodes are cut by n_steps, not a TimeLimit
         self.inputs = StateActionInputs(self.env)
         self.n_actions = self.inputs.n_actions
+        # the inputs (s, a) of every action for one state, the action columns fixed (_q_state)
+        self._x_buffer = self.inputs.all_actions(np.zeros(len(state_bounds(self.env)[0])))
         self.fa = fa
         self.layout = layout or ("per_action" if is_per_action(fa) else "state_action")
         if self.layout not in LAYOUTS:
@@ -154,6 +157,15 @@ class OnlineSARSAAgent:
             return np.asarray(self.fa.predict(states)).reshape(len(states), self.n_actions)
         return np.asarray(self.fa.predict(self.inputs.all_actions(states))).reshape(len(states), self.n_actions)
 
+    def _q_state(self, state: np.ndarray) -> np.ndarray:
+        """(A,) Q(s, ·) of one state: ``q_values(state)[0]``, the state-action inputs written
+        into a buffer instead of built anew at every step."""
+        if self.layout == "per_action":
+            return self.q_values(state)[0]
+        x = self._x_buffer
+        x[:, : len(state)] = state
+        return np.asarray(self.fa.predict(x), dtype=float)
+
     def _choose(self, q_state: np.ndarray) -> int:
         return self.exploration.choose(lambda: q_state, self.n_actions, self.rng)
 
@@ -179,28 +191,29 @@ class OnlineSARSAAgent:
         seed = self.env_seed if self.episodes == 0 else None
         explore = self._exploration_value()
         s = as_state(env.reset(seed=seed)[0])
-        a = self._choose(self.q_values(s)[0])
+        a = self._choose(self._q_state(s))
         total = 0.0
         t_fit = t_env = 0.0
-        for _ in range(n_steps):
-            t0 = clock()
-            obs, r, terminated, _, _ = env.step(a)
-            t1 = clock()
-            s2 = as_state(obs)
-            if terminated:  # none of chapter 3's tasks ends; kept for completeness
-                self.update(s, a, td_target(r, None, None, self.discount, self.rule, terminal=True))
-                s = as_state(env.reset()[0])
-                a = self._choose(self.q_values(s)[0])
-            else:
-                q_next = self.q_values(s2)[0]              # Q(s_{t+1}, ·), before the update
-                a2 = self._choose(q_next)                   # step 1: a_{t+1}
-                y = td_target(r, q_next, a2, self.discount, self.rule)  # step 2
-                self.update(s, a, y)                        # steps 3-4
-                s, a = s2, a2  # a_{t+1} is the action taken next (on-policy)
-            t_env += t1 - t0
-            t_fit += clock() - t1
-            total += r
-            self.samples += 1
+        with single_threaded_blas():  # as every fit is: entered once per episode, not per step
+            for _ in range(n_steps):
+                t0 = clock()
+                obs, r, terminated, _, _ = env.step(a)
+                t1 = clock()
+                s2 = as_state(obs)
+                if terminated:  # none of chapter 3's tasks ends; kept for completeness
+                    self.update(s, a, td_target(r, None, None, self.discount, self.rule, terminal=True))
+                    s = as_state(env.reset()[0])
+                    a = self._choose(self._q_state(s))
+                else:
+                    q_next = self._q_state(s2)                  # Q(s_{t+1}, ·), before the update
+                    a2 = self._choose(q_next)                   # step 1: a_{t+1}
+                    y = td_target(r, q_next, a2, self.discount, self.rule)  # step 2
+                    self.update(s, a, y)                        # steps 3-4
+                    s, a = s2, a2  # a_{t+1} is the action taken next (on-policy)
+                t_env += t1 - t0
+                t_fit += clock() - t1
+                total += r
+                self.samples += 1
         self.exploration.advance()
         self.episodes += 1
         self.time_fit += t_fit

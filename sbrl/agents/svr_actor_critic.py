@@ -55,7 +55,6 @@ import numpy as np
 
 from sbrl.agents.common import StateActionInputs, as_state, greedy_evaluation, make_env, state_bounds
 from sbrl.fa.svr import OnlineSVR
-from sbrl.kernels import RBFKernel
 
 log = logging.getLogger(__name__)
 
@@ -263,11 +262,11 @@ class SVRActorCriticAgent:
 
 
 def _duplicate_of(svr: OnlineSVR, x: np.ndarray, tol: float = 1e-6) -> Optional[int]:
-    """Index of a training input of ``svr`` that its own RBF kernel cannot tell from ``x``
+    """Index of a training input of ``svr`` that its own (RBF) kernel cannot tell from ``x``
     (k(x, x_i) > 1 − ``tol``), else None."""
     if svr.n_samples_ == 0:
         return None
-    k = RBFKernel(gamma=svr.gamma, bounds=svr.bounds)(svr.X_, np.atleast_2d(x))[:, 0]
+    k = svr.kernel_to_samples(x)
     i = int(np.argmax(k))
     return i if k[i] > 1.0 - tol else None
 

@@ -192,8 +192,16 @@ class GPTD(BaseEstimator):
     def _k(self, X, Y):
         if self.kernel is not None:
             return np.asarray(self.kernel(np.atleast_2d(X), np.atleast_2d(Y)), dtype=float)
-        lo, hi = (None, None) if self.bounds is None else self.bounds
-        return rbf_kernel(X, Y, self.gamma, lo, hi, self.signal_std)
+        return self.signal_std ** 2 * self._rbf()(X, Y)  # rbf_kernel(X, Y, γ, lower, upper, signal_std)
+
+    def _rbf(self):
+        """The RBF of :func:`rbf_kernel` with this model's γ and bounds, built once (its
+        parameters are validated and derived on construction, and bounds given as a config
+        list are slow to read) and again whenever ``gamma`` or ``bounds`` is reassigned."""
+        rbf = self.__dict__.get("_rbf_kernel")
+        if rbf is None or rbf.gamma is not self.gamma or rbf.bounds is not self.bounds:
+            rbf = self.__dict__["_rbf_kernel"] = RBFKernel(gamma=self.gamma, bounds=self.bounds)
+        return rbf
 
     def _kdiag(self, X):
         if self.kernel is None:
@@ -224,7 +232,7 @@ class GPTD(BaseEstimator):
         updated dictionary, k̃(x) against the dictionary before, and whether x was added.
         """
         k_old = self._k(self.dictionary_, x[None])[:, 0]
-        k_tt = float(self._k(x[None], x[None])[0, 0])
+        k_tt = float(self._kdiag(x[None])[0])  # k(x, x): signal_std² for the RBF
         m = k_old.size
         if m == 0:
             a_old, delta = np.zeros(0), k_tt

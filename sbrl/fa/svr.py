@@ -42,6 +42,11 @@ out of S, drive θ_c to 0 with the same bookkeeping, then drop it.
 
 The solution (f, and the sets up to degenerate ties) is that of the batch problem, e.g.
 scikit-learn's ``SVR`` with the same C, ε and kernel.
+
+Speed. Each bookkeeping step's search for the next event — a pass over all n samples —
+runs compiled (:func:`_next_event`, numba, no fast-math); the products with R and with the
+cached kernel rows Q_S stay numpy's, so the results are those of the vectorised search bit
+for bit. A removed sample's row and column are dropped by shifting the later ones up.
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from numba import njit
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from sbrl.kernels import RBFKernel
@@ -60,6 +66,119 @@ __all__ = ["OnlineSVR"]
 _R, _S, _E, _OUT = 0, 1, 2, -1  # set labels (_OUT: the sample being added or forgotten)
 _TINY = 1e-12
 _REFRESH_EVERY = 50  # recompute the margins h exactly every this many added samples
+_NO_RATE = np.zeros(0)
+
+# The events that end a bookkeeping step (Ma et al.):
+C_DONE = 0  # unlearn: θ_c reaches 0
+C_S = 1  # learn: h_c reaches the tube edge, c joins S
+C_E = 2  # learn: θ_c reaches ±C, c joins E
+C_R = 3  # learn with S empty: b moves c into the tube, c joins R
+S_E = 4  # a margin SV's θ reaches ±C (→ E)
+S_R = 5  # a margin SV's θ reaches 0 (→ R)
+TO_UPPER = 6  # an error SV's or remaining sample's h reaches +ε (→ S)
+TO_LOWER = 7  # ... reaches −ε (→ S)
+
+
+@njit(inline="always")
+def _argmin(values, m):
+    """np.argmin of values[:m]: the first smallest entry (the first NaN if there is one)."""
+    w = 0
+    best = values[0]
+    if best != best:
+        return 0
+    for i in range(1, m):
+        v = values[i]
+        if v != v:
+            return i
+        if v < best:
+            best, w = v, i
+    return w
+
+
+@njit(cache=True, error_model="numpy")
+def _next_event(c, unlearn, q, target_c, C, eps, theta, h, dh, sets, side, S, rate, n):
+    """The bookkeeping step's length L and the event that ends it (Ma et al.): the smallest
+    step at which the moving sample c, a margin SV (θ_j reaches 0 or ±C at the rate
+    ``rate`` = dθ_S/dL) or an error SV / remaining sample (h_n reaches the tube edge at the
+    rate ``dh`` = dh/dL) changes set. Returns (L, event, sample), or event −1 if no step is
+    admissible. The events are offered in a fixed order — the moving sample's, the margin
+    SVs' (θ rising, then falling), then the four groups of error SVs and remaining samples
+    — and a tie goes to the first offered, within a group to the lowest index, as
+    ``np.argmin`` does (the scalar operations of the step lengths are those of the
+    vectorised formulas they replace, bit for bit: tests/test_svr.py)."""
+    cand_L = np.empty(9)
+    cand_kind = np.empty(9, dtype=np.int64)
+    cand_idx = np.empty(9, dtype=np.int64)
+    m = 0
+    has_S = S.shape[0] > 0
+
+    # --- the moving sample itself (a negative length is clipped to 0: max(L, 0))
+    if unlearn:
+        if has_S:
+            cand_L[m], cand_kind[m], cand_idx[m] = abs(theta[c]), C_DONE, c
+            m += 1
+    elif has_S:
+        if dh[c] * (target_c - h[c]) > 0:
+            L = (target_c - h[c]) / dh[c]
+            cand_L[m], cand_kind[m], cand_idx[m] = 0.0 if 0.0 > L else L, C_S, c
+            m += 1
+        L = C - q * theta[c]
+        cand_L[m], cand_kind[m], cand_idx[m] = 0.0 if 0.0 > L else L, C_E, c
+        m += 1
+    else:
+        L = (target_c - h[c]) / dh[c]
+        cand_L[m], cand_kind[m], cand_idx[m] = 0.0 if 0.0 > L else L, C_R, c
+        m += 1
+
+    # --- margin SVs: θ_j reaches 0 (→ R) or ±C (→ E); plus side θ ∈ [0, C], else [−C, 0]
+    ns = S.shape[0]
+    if ns:
+        L_up = np.empty(ns)
+        L_dn = np.empty(ns)
+        for j in range(ns):
+            plus = side[S[j]] > 0
+            L_up[j] = ((C if plus else 0.0) - theta[S[j]]) / rate[j] if rate[j] > _TINY else np.inf
+            L_dn[j] = ((0.0 if plus else -C) - theta[S[j]]) / rate[j] if rate[j] < -_TINY else np.inf
+        for up in (True, False):
+            L_all = L_up if up else L_dn
+            j = _argmin(L_all, ns)
+            if np.isfinite(L_all[j]):
+                L = L_all[j]
+                to_E = (side[S[j]] > 0) == up  # rising on the plus side, falling on the minus
+                cand_L[m], cand_kind[m], cand_idx[m] = 0.0 if 0.0 > L else L, S_E if to_E else S_R, S[j]
+                m += 1
+
+    # --- error SVs and remaining samples: h reaches the tube edge (→ S), in four groups:
+    # E with θ > 0 and h rising (→ −ε), E with θ < 0 falling (→ +ε), R rising (→ +ε),
+    # R falling (→ −ε)
+    for group in range(4):
+        best, w = 0.0, -1
+        for i in range(n):
+            if i == c:
+                continue
+            if group == 0:
+                ok = sets[i] == _E and theta[i] > 0 and dh[i] > _TINY
+            elif group == 1:
+                ok = sets[i] == _E and theta[i] < 0 and dh[i] < -_TINY
+            elif group == 2:
+                ok = sets[i] == _R and dh[i] > _TINY
+            else:
+                ok = sets[i] == _R and dh[i] < -_TINY
+            if not ok:
+                continue
+            edge = eps if group == 1 or group == 2 else -eps
+            L = (edge - h[i]) / dh[i]
+            if w < 0 or (best == best and (L != L or L < best)):  # np.argmin: first min / NaN
+                best, w = L, i
+        if w >= 0:
+            cand_L[m], cand_kind[m], cand_idx[m] = 0.0 if 0.0 > best else best, \
+                TO_LOWER if group == 0 or group == 3 else TO_UPPER, w
+            m += 1
+
+    if m == 0:
+        return np.nan, -1, -1
+    w = _argmin(cand_L, m)
+    return cand_L[w], cand_kind[w], cand_idx[w]
 
 
 class OnlineSVR(RegressorMixin, BaseEstimator):
@@ -132,7 +251,22 @@ class OnlineSVR(RegressorMixin, BaseEstimator):
         Y = np.atleast_2d(np.asarray(Y, dtype=float))
         if self.kernel is not None:
             return np.asarray(self.kernel(X, Y), dtype=float)
-        return RBFKernel(gamma=self.gamma, bounds=self.bounds)(X, Y)  # the RVMs' kernel
+        return self._rbf()(X, Y)
+
+    def _rbf(self):
+        """The RVMs' kernel with this model's γ and bounds: built once (its parameters are
+        validated and derived on construction), again whenever ``gamma`` or ``bounds`` is
+        reassigned."""
+        rbf = self.__dict__.get("_rbf_kernel")
+        if rbf is None or rbf.gamma is not self.gamma or rbf.bounds is not self.bounds:
+            rbf = self.__dict__["_rbf_kernel"] = RBFKernel(gamma=self.gamma, bounds=self.bounds)
+        return rbf
+
+    def kernel_to_samples(self, x):
+        """k(x_i, x) for every training input x_i: shape (n,) (empty before any sample)."""
+        if self.n_samples_ == 0:
+            return np.zeros(0)
+        return self._k(self._X[: self._n], np.ravel(np.asarray(x, dtype=float))[None])[:, 0]
 
     def _reset(self, d):
         self._validate()
@@ -205,21 +339,25 @@ class OnlineSVR(RegressorMixin, BaseEstimator):
     def _remove_from_margin(self, k):
         S = self._Sidx
         p, last = S.index(k), len(S) - 1
+        R = self._Rm
+        kk = p + 1  # k's row and column of R (row 0 is the bias's)
         if p != last:
-            # Swap k to the end first (a symmetric permutation of R and of the cache), so
-            # that removing it costs O(|S|²) + O(n) rather than copying the whole cache.
-            S[p], S[last] = S[last], S[p]
-            self._QS[[p, last], : self._n] = self._QS[[last, p], : self._n]
-            perm = np.arange(last + 2)
-            perm[[p + 1, last + 1]] = perm[[last + 1, p + 1]]
-            self._Rm = self._Rm[np.ix_(perm, perm)]
+            # The last margin SV takes k's place (in S, in the row cache and in R), so that
+            # removing k costs O(|S|²) + O(n) rather than shifting the whole cache.
+            S[p] = S[last]
+            self._QS[p, : self._n] = self._QS[last, : self._n]
         S.pop()
         if not S:
             self._Rm = None
             return
-        R = self._Rm
-        # R_II ← R_II − R_Ik R_kI / R_kk with k the last row/column (Ma et al.)
-        self._Rm = R[:-1, :-1] - np.outer(R[:-1, -1], R[-1, :-1]) / R[-1, -1]
+        # R_II ← R_II − R_Ik R_kI / R_kk (Ma et al.), I = every row of R but k's
+        if p == last:
+            R_II, R_Ik, R_kI = R[:-1, :-1], R[:-1, -1], R[-1, :-1]
+        else:
+            I = np.arange(last + 1)
+            I[kk] = last + 1  # the last row, moved into k's place
+            R_II, R_Ik, R_kI = R[np.ix_(I, I)], R[I, kk], R[kk, I]
+        self._Rm = R_II - np.outer(R_Ik, R_kI) / R[kk, kk]
 
     # ------------------------------------------------------------ bookkeeping
     def _move(self, c, unlearn):
@@ -243,98 +381,51 @@ class OnlineSVR(RegressorMixin, BaseEstimator):
                 rate_c = 0.0
             dh = q * gam  # dh_n / dL, L ≥ 0 the step length
 
-            cand_L, cand_kind, cand_idx = [], [], []
-
-            def offer(L, kind, idx):
-                cand_L.append(max(float(L), 0.0))
-                cand_kind.append(kind)
-                cand_idx.append(idx)
-
-            # --- the moving sample itself
-            if unlearn:
-                if S:
-                    offer(abs(theta[c]), "c_done", c)  # θ_c reaches 0
-            else:
-                if S:
-                    if dh[c] * (target_c - h[c]) > 0:
-                        offer((target_c - h[c]) / dh[c], "c_S", c)  # h_c reaches ±ε
-                    offer(C - q * theta[c], "c_E", c)  # θ_c reaches ±C
-                else:
-                    offer((target_c - h[c]) / dh[c], "c_R", c)  # b moves c into the tube
-
-            # --- margin SVs: θ_j reaches 0 (→ R) or ±C (→ E)
-            if S:
-                rate = q * beta[1:]
-                th = theta[Sarr]
-                plus_side = self._side[Sarr] > 0  # θ ∈ [0, C] (h = −ε), else [−C, 0]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    L_up = np.where(rate > _TINY,
-                                    (np.where(plus_side, C, 0.0) - th) / rate, np.inf)
-                    L_dn = np.where(rate < -_TINY,
-                                    (np.where(plus_side, 0.0, -C) - th) / rate, np.inf)
-                for L_all, to_E in ((L_up, plus_side), (L_dn, ~plus_side)):
-                    j = int(np.argmin(L_all))
-                    if np.isfinite(L_all[j]):
-                        offer(L_all[j], "S_E" if to_E[j] else "S_R", S[j])
-
-            # --- error SVs and remaining samples: h reaches the tube edge (→ S)
-            idx = np.arange(n)
-            other = (sets[:n] == _E) | (sets[:n] == _R)
-            other[c] = False
-            E_pos = other & (sets[:n] == _E) & (theta[:n] > 0) & (dh > _TINY)  # h ≤ −ε rising
-            E_neg = other & (sets[:n] == _E) & (theta[:n] < 0) & (dh < -_TINY)  # h ≥ ε falling
-            R_up = other & (sets[:n] == _R) & (dh > _TINY)
-            R_dn = other & (sets[:n] == _R) & (dh < -_TINY)
-            for mask, kind in ((E_pos, "S-"), (E_neg, "S+"), (R_up, "S+"), (R_dn, "S-")):
-                ii = idx[mask]
-                if ii.size:
-                    edge = eps if kind == "S+" else -eps  # upper / lower tube edge
-                    L = (edge - h[ii]) / dh[ii]
-                    j = int(np.argmin(L))
-                    offer(L[j], kind, int(ii[j]))
-
-            if not cand_L:
+            # the smallest step at which some sample changes set (compiled: one pass over n)
+            rate = q * beta[1:] if S else _NO_RATE  # dθ_S / dL
+            L, kind, k = _next_event(c, unlearn, float(q), float(target_c), C, eps, theta, h, dh, sets,
+                                     self._side, Sarr, rate, n)
+            if kind < 0:
                 raise RuntimeError("AOSVR bookkeeping found no admissible step")
-            w = int(np.argmin(cand_L))
-            L, kind, k = cand_L[w], cand_kind[w], cand_idx[w]
+            L, k = float(L), int(k)
 
             # --- take the step
             theta[c] += rate_c * L
             if S:
-                theta[Sarr] += q * beta[1:] * L
+                theta[Sarr] += rate * L
                 self._b += q * beta[0] * L
             else:
                 self._b += q * L
             h[:n] += dh * L
 
             # --- move the sample that hit its boundary
-            if kind == "c_done":
+            if kind == C_DONE:
                 theta[c] = 0.0
                 return
-            if kind == "c_S":
+            if kind == C_S:
                 h[c] = target_c
                 self._add_to_margin(c, side=int(q))
                 return
-            if kind == "c_E":
+            if kind == C_E:
                 theta[c] = q * C
                 sets[c] = _E
                 return
-            if kind == "c_R":
+            if kind == C_R:
                 h[c] = target_c
                 theta[c] = 0.0
                 sets[c] = _R
                 return
-            if kind == "S_R":
+            if kind == S_R:
                 theta[k] = 0.0
                 self._remove_from_margin(k)
                 sets[k] = _R
-            elif kind == "S_E":
+            elif kind == S_E:
                 theta[k] = C * self._side[k]
                 self._remove_from_margin(k)
                 sets[k] = _E
-            else:  # "S+" / "S-": from E or R onto the upper / lower tube edge
-                h[k] = eps if kind == "S+" else -eps
-                self._add_to_margin(k, side=-1 if kind == "S+" else 1)
+            else:  # TO_UPPER / TO_LOWER: from E or R onto the upper / lower tube edge
+                h[k] = eps if kind == TO_UPPER else -eps
+                self._add_to_margin(k, side=-1 if kind == TO_UPPER else 1)
         raise RuntimeError(f"AOSVR did not settle within max_steps={self.max_steps}")
 
     def _refresh_margins(self):
@@ -410,14 +501,14 @@ class OnlineSVR(RegressorMixin, BaseEstimator):
         if self._theta[c] != 0:
             self._set[c] = _OUT
             self._move(c, unlearn=True)
-        # Drop row/column c.
-        keep = np.delete(np.arange(n), c)
-        self._X[: n - 1] = self._X[keep]
-        self._Q[: n - 1, : n - 1] = self._Q[np.ix_(keep, keep)]
+        # Drop row/column c: the later samples move up by one (slice copies, in place)
+        self._X[c: n - 1] = self._X[c + 1: n]
+        self._Q[c: n - 1, :n] = self._Q[c + 1: n, :n]
+        self._Q[: n - 1, c: n - 1] = self._Q[: n - 1, c + 1: n]
         for arr in (self._y, self._theta, self._h, self._set, self._side):
-            arr[: n - 1] = arr[keep]
+            arr[c: n - 1] = arr[c + 1: n]
         m = len(self._Sidx)
-        self._QS[:m, : n - 1] = self._QS[:m, keep]
+        self._QS[:m, c: n - 1] = self._QS[:m, c + 1: n]
         self._n = n - 1
         self._Sidx = [j - (j > c) for j in self._Sidx]
         self._refresh_margins()
