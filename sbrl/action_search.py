@@ -26,6 +26,11 @@ Every search has one interface::
     search.select(q_fa, state, rng, start=None) -> action
     search.max_q(q_fa, states, starts=None) -> (n,) max_a Q(s_i, a)  # Bellman targets
 
+The gradient searches run :meth:`~GradientSearch.max_q` as one lockstep SCG over all n
+ascents (:func:`sbrl.optim.scg.scg_batch`: one FA call over the (n, d) rows per SCG phase,
+and the FA's row-vectorised gradient, ``input_gradient``, where it has one); per state the
+result is the one-state search's, to rounding (:meth:`GradientSearch.search_batch`).
+
 ``q_fa`` is any FA over [s, a] rows with ``predict`` — a fitted :class:`sbrl.fa.RVM`, the
 chapter's one RVM :class:`sbrl.fa.blended.BlendedRVM`, an :class:`~sbrl.fa.nn.MLPQNetwork` —
 or None (nothing learned yet: Q ≡ 0). The action columns are the last dim(a) inputs ("Since
@@ -47,12 +52,14 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from sbrl.optim.scg import scg
+from sbrl.optim.scg import scg_batch
+from sbrl.fa.blended import expansion_gradient
+from sbrl.kernels import Kernel
 from sbrl.policies import EpsilonGreedy
 
 __all__ = ["ActionBox", "SearchResult", "ActionSearch", "RVSampling", "GradientSearch",
            "RVStartedGradientSearch", "EpsilonGreedyActions", "rv_actions", "candidate_count",
-           "q_predict", "q_action_gradient"]
+           "q_predict", "q_action_gradient", "q_action_gradient_rows"]
 
 
 @dataclass(frozen=True)
@@ -118,6 +125,18 @@ def q_action_gradient(q_fa, X: np.ndarray, action_dim: int) -> np.ndarray:
     return np.asarray(G, dtype=float).reshape(len(X), -1)[:, -action_dim:]
 
 
+def q_action_gradient_rows(q_fa, X: np.ndarray, action_dim: int) -> np.ndarray:
+    """:func:`q_action_gradient` by the FA's row-vectorised input gradient: ``input_gradient``
+    (the network; :meth:`sbrl.fa.blended.BlendedRVM.input_gradient`), or for a fitted RVM
+    :func:`sbrl.fa.blended.expansion_gradient` of its bases; equal to rounding."""
+    if q_fa is not None and not hasattr(q_fa, "input_gradient") and hasattr(q_fa, "kernel_") \
+            and len(getattr(q_fa, "relevance_vectors_", ())) and isinstance(q_fa.kernel_, Kernel):
+        return expansion_gradient(q_fa.kernel_, X, q_fa.relevance_vectors_, q_fa.coef_)[:, -action_dim:]
+    if q_fa is not None and hasattr(q_fa, "input_gradient"):
+        return np.asarray(q_fa.input_gradient(X), dtype=float).reshape(len(X), -1)[:, -action_dim:]
+    return q_action_gradient(q_fa, X, action_dim)
+
+
 def rv_actions(q_fa, action_dim: int) -> np.ndarray:
     """ã^(RVM): the action columns of the relevance vectors, duplicates removed, in the order
     of their first occurrence (eq. 5.2: "the candidate actions are ã^(RVM) after removing
@@ -145,6 +164,36 @@ def _rows(state: np.ndarray, actions: np.ndarray) -> np.ndarray:
     X[:, : len(state)] = state
     X[:, len(state):] = actions
     return X
+
+
+def _pair_rows(states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """[s_i, a_i] rows."""
+    return np.hstack([states, actions])
+
+
+#: rows per FA call when scoring every (state, RV action) pair
+_SCORE_ROWS = 20000
+
+
+def _scores(q_fa, states: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """Q(s_i, a_j) for every state and action, (n, m): predicts over the state-major pairs,
+    in chunks of about ``_SCORE_ROWS`` rows."""
+    n, m = len(states), len(A)
+    out = np.empty((n, m))
+    step = max(1, _SCORE_ROWS // max(m, 1))
+    for i in range(0, n, step):
+        S = states[i:i + step]
+        X = np.hstack([np.repeat(S, m, axis=0), np.tile(A, (len(S), 1))])
+        out[i:i + step] = q_predict(q_fa, X).reshape(len(S), m)
+    return out
+
+
+def _states_starts(states, starts, box: ActionBox):
+    """states as (n, dim(s)); starts as (n, dim(a)) or None."""
+    states = np.atleast_2d(np.asarray(states, dtype=float))
+    if starts is not None:
+        starts = np.asarray(starts, dtype=float).reshape(len(states), box.dim)
+    return states, starts
 
 
 # ----- the searches --------------------------------------------------------------------------------
@@ -226,6 +275,12 @@ class RVSampling(ActionSearch):
         X = np.hstack([np.repeat(states, m, axis=0), np.tile(A, (n, 1))])
         return q_predict(q_fa, X).reshape(n, m).max(axis=1)
 
+    def best_batch(self, q_fa, states: np.ndarray) -> np.ndarray:
+        """RV sampling's action for every row of ``states`` ((n, dim(a))): the per-state
+        argmax (first on ties) over the (n, m) scores."""
+        A = self.candidates(q_fa)
+        return A[np.argmax(_scores(q_fa, states, A), axis=1)]
+
 
 class GradientSearch(ActionSearch):
     """Gradient action search (§5.1): maximise Q(s_t, a) over the box by SCG.
@@ -276,30 +331,75 @@ class GradientSearch(ActionSearch):
 
     def ascend(self, q_fa, state: np.ndarray, a0: np.ndarray) -> SearchResult:
         """SCG ascent of Q(s, a(u)) from a0 (see the class docstring for a(u))."""
+        state = np.asarray(state, dtype=float).ravel()
+        A, q = self._ascend(q_fa, state[None], np.asarray(a0, dtype=float).reshape(1, -1), q_action_gradient)
+        return SearchResult(A[0], float(q[0]))
+
+    def search_batch(self, q_fa, states, starts=None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`search` for every row of ``states`` at once — ``(actions (n, dim(a)),
+        q (n,))`` — as one lockstep SCG (``starts``: (n, dim(a)), each search's given start).
+        Per state the result is :meth:`search`'s without ``rng`` to rounding: the FA is
+        evaluated over many rows at a time, with its row-vectorised gradient
+        (:func:`q_action_gradient_rows`)."""
+        box = self._box()
+        states, starts = _states_starts(states, starts, box)
+        if not _has_bases(q_fa):  # Q(s, ·) constant: the box centre, as search() without rng
+            A = np.tile(box.centre, (len(states), 1))
+            return A, q_predict(q_fa, _pair_rows(states, A))
+        return self.ascend_batch(q_fa, states, self._starts_batch(q_fa, states, starts))
+
+    def max_q(self, q_fa, states, starts=None) -> np.ndarray:
+        """max_a Q(s_i, a) per row of ``states`` by :meth:`search_batch` (one lockstep SCG)."""
+        return self.search_batch(q_fa, states, starts)[1]
+
+    def _starts_batch(self, q_fa, states, starts) -> np.ndarray:
+        """:meth:`_start` for every state."""
+        if self.start == "best_rv" and getattr(q_fa, "relevance_vectors_", None) is not None:
+            self._rv.box = self.box
+            return self._rv.best_batch(q_fa, states)
+        return np.tile(self._box().centre, (len(states), 1)) if starts is None else starts
+
+    #: ascents per lockstep SCG run in :meth:`ascend_batch` (bounds the working memory)
+    BATCH = 8192
+
+    def ascend_batch(self, q_fa, states: np.ndarray, A0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`ascend` from A0[i] at states[i] for every row, in lockstep: ``(A, q)``."""
+        A, q = np.empty(A0.shape), np.empty(len(A0))
+        for i in range(0, len(A0), self.BATCH):
+            rows = slice(i, i + self.BATCH)
+            A[rows], q[rows] = self._ascend(q_fa, states[rows], A0[rows], q_action_gradient_rows)
+        return A, q
+
+    def _ascend(self, q_fa, states: np.ndarray, A0: np.ndarray, gradient) -> tuple[np.ndarray, np.ndarray]:
+        """SCG ascents of Q(s_i, a(u)) from A0[i], one per row, by one :func:`scg_batch`;
+        ``gradient(q_fa, X, dim(a))``: ∂Q/∂a at the rows X. Each ascent's result is the
+        better of its end point and its start."""
         box = self._box()
         lo, width = box.low, box.high - box.low
-        ds, da = len(state), box.dim
-        a0 = np.clip(np.asarray(a0, dtype=float).ravel(), box.low, box.high)
-        x = np.empty((1, ds + da))
-        x[0, :ds] = state
+        ds, da = states.shape[1], box.dim
+        A0 = np.clip(A0, box.low, box.high)
 
-        def action(u):
-            return np.clip(lo + width * (1.0 + np.sin(u)) / 2.0, box.low, box.high)
+        def action(U):
+            return np.clip(lo + width * (1.0 + np.sin(U)) / 2.0, box.low, box.high)
 
-        def neg_q(u):  # SCG minimises
-            x[0, ds:] = action(u)
-            return -float(q_predict(q_fa, x)[0])
+        def rows(U, idx):  # [s_i, a(u_i)] for the problems idx
+            X = np.empty((len(idx), ds + da))
+            X[:, :ds] = states[idx]
+            X[:, ds:] = action(U)
+            return X
 
-        def neg_grad(u):
-            x[0, ds:] = action(u)
-            return -q_action_gradient(q_fa, x, da)[0] * width * np.cos(u) / 2.0
+        def neg_q(U, idx):  # SCG minimises
+            return -q_predict(q_fa, rows(U, idx))
 
-        z0 = np.clip(2.0 * (a0 - lo) / width - 1.0, -1.0 + 2 * self.FACE_MARGIN, 1.0 - 2 * self.FACE_MARGIN)
-        res = scg(neg_q, neg_grad, np.arcsin(z0), max_iter=self.max_iter)
-        a_end, q_end = action(res.x), -float(res.f)
-        x[0, ds:] = a0
-        q0 = float(q_predict(q_fa, x)[0])
-        return SearchResult(a0.copy(), q0) if q0 >= q_end else SearchResult(a_end, q_end)
+        def neg_grad(U, idx):  # chain rule through a(u)
+            return -gradient(q_fa, rows(U, idx), da) * width * np.cos(U) / 2.0
+
+        Z0 = np.clip(2.0 * (A0 - lo) / width - 1.0, -1.0 + 2 * self.FACE_MARGIN, 1.0 - 2 * self.FACE_MARGIN)
+        res = scg_batch(neg_q, neg_grad, np.arcsin(Z0), max_iter=self.max_iter)
+        A_end, q_end = action(res.x), -res.f
+        q0 = q_predict(q_fa, _pair_rows(states, A0))
+        start = q0 >= q_end
+        return np.where(start[:, None], A0, A_end), np.where(start, q0, q_end)
 
 
 class RVStartedGradientSearch(GradientSearch):
@@ -335,6 +435,35 @@ class RVStartedGradientSearch(GradientSearch):
             if best is None or r.q > best.q:
                 best = r
         return best
+
+    def search_batch(self, q_fa, states, starts=None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`search` for every state at once: all k ascents of all n states (the same k
+        starts per state as :meth:`_search` picks) in one lockstep SCG, the best per state
+        (the first on ties, as :meth:`_search` keeps it)."""
+        box = self._box()
+        states, starts = _states_starts(states, starts, box)
+        n = len(states)
+        if not _has_bases(q_fa):
+            A = np.tile(box.centre, (n, 1))
+            return A, q_predict(q_fa, _pair_rows(states, A))
+        S = np.zeros((n, 0, box.dim))  # S[i]: the starts of state i
+        if getattr(q_fa, "relevance_vectors_", None) is not None:
+            self._rv.box = self.box
+            C = self._rv.candidates(q_fa)
+            if self.max_starts is not None and len(C) > self.max_starts:
+                order = np.argsort(-_scores(q_fa, states, C), axis=1, kind="stable")
+                S = C[order[:, : self.max_starts]]
+            else:
+                S = np.broadcast_to(C, (n,) + C.shape)
+        if starts is not None:
+            S = np.concatenate([S, starts[:, None, :]], axis=1)
+        if S.shape[1] == 0:
+            S = np.broadcast_to(box.centre, (n, 1, box.dim))
+        k = S.shape[1]
+        A, q = self.ascend_batch(q_fa, np.repeat(states, k, axis=0), S.reshape(n * k, box.dim))
+        A, q = A.reshape(n, k, box.dim), q.reshape(n, k)
+        best = np.argmax(q, axis=1)
+        return A[np.arange(n), best], q[np.arange(n), best]
 
 
 class EpsilonGreedyActions:

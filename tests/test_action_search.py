@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from sbrl.action_search import (ActionBox, EpsilonGreedyActions, GradientSearch, RVSampling,
-                                RVStartedGradientSearch, q_action_gradient, q_predict, rv_actions)
+                                RVStartedGradientSearch, q_action_gradient, q_action_gradient_rows, q_predict,
+                                rv_actions)
 from sbrl.fa import RVM
 from sbrl.fa.blended import BlendedRVM
 from sbrl.fa.nn import MLPQNetwork
@@ -236,3 +237,92 @@ def test_blended_rvm_snapshot_round_trip(tmp_path):
     back = load_npz(tmp_path / "q.npz")
     X = np.hstack([np.zeros((3, DS)), np.full((3, DA), 0.5)])
     np.testing.assert_array_equal(back.predict(X), q.predict(X))
+
+
+# ----- the lockstep search for the Bellman max (max_q / search_batch) ---------------------------------
+class RowWise:
+    """An FA evaluated one row at a time, so that a row gets the bits of a one-row call
+    (BLAS rounds a many-row product differently from a one-row one)."""
+
+    def __init__(self, fa):
+        self.fa = fa
+        if hasattr(fa, "relevance_vectors_"):
+            self.relevance_vectors_ = fa.relevance_vectors_
+
+    def predict(self, X):
+        return np.array([q_predict(self.fa, x[None])[0] for x in X])
+
+    def predict_gradient(self, X):
+        return np.vstack([q_action_gradient(self.fa, x[None], X.shape[1]) for x in X])
+
+
+def _searches(max_iter=20):
+    return [GradientSearch(BOX, max_iter=max_iter), GradientSearch(BOX, max_iter=max_iter, start="previous"),
+            RVStartedGradientSearch(BOX, max_iter=max_iter, max_starts=2)]
+
+
+def _fitted_rvm():
+    rng = np.random.default_rng(4)
+    X = np.hstack([rng.uniform(-1, 1, (25, DS)), rng.uniform(0, 1, (25, DA))])
+    return RVM(kernel=product_kernel()).fit(X, np.sin(3 * X[:, 0]) + np.cos(4 * X[:, DS]) * X[:, DS + 1])
+
+
+@pytest.mark.parametrize("fa", ["blended_product", "blended_rbf", "fitted_rvm", "network"])
+@pytest.mark.parametrize("given", [False, True])
+def test_lockstep_max_q_is_the_per_state_search_exactly_for_row_exact_evaluations(fa, given):
+    """With FA values and gradients that do not depend on the batch, the lockstep SCG is the
+    per-state loop bit for bit — every state's σ, β, δ, α, Δ, successes, restarts and stop."""
+    q = RowWise({"blended_product": lambda: random_model(product_kernel(), n=10, seed=20),
+                 "blended_rbf": lambda: random_model(rbf_kernel(), n=10, seed=21),
+                 "fitted_rvm": _fitted_rvm, "network": _network}[fa]())
+    rng = np.random.default_rng(22)
+    S, starts = rng.uniform(-1, 1, (10, DS)), rng.uniform(0, 1, (10, DA))
+    starts[:3] = [np.zeros(DA), np.ones(DA), [0.0, 1.0, 0.5]]  # starts on faces
+    starts = starts if given else None
+    for search in _searches():
+        loop = [search.search(q, s, None, None if starts is None else starts[i]) for i, s in enumerate(S)]
+        A, values = search.search_batch(q, S, starts)
+        np.testing.assert_array_equal(values, [r.q for r in loop])
+        np.testing.assert_array_equal(A, [r.action for r in loop])
+        np.testing.assert_array_equal(search.max_q(q, S, starts), values)
+
+
+@pytest.mark.parametrize("fa", ["blended_product", "fitted_rvm", "network"])
+def test_lockstep_max_q_with_batched_fa_calls(fa):
+    """The real FAs, many rows per call (the network's input_gradient, BlendedRVM.input_gradient,
+    the fitted RVM through expansion_gradient): every result is a valid ascent, and it
+    equals the per-state search to rtol 1e-9 where the search starts near a maximum (the
+    best RV action). (From an arbitrary start a 20-iteration ascent is not converged and
+    SCG's finite-difference curvature, σ = 1e-6/|d|, magnifies the 1-ulp rounding
+    differences of a batched FA evaluation: the two are then different valid ascents.)"""
+    q = {"blended_product": lambda: random_model(product_kernel(), n=10, seed=23),
+         "fitted_rvm": _fitted_rvm, "network": _network}[fa]()
+    rng = np.random.default_rng(24)
+    S, starts = rng.uniform(-1, 1, (15, DS)), rng.uniform(0, 1, (15, DA))
+    for search in _searches():
+        A, values = search.search_batch(q, S, starts)
+        assert all(BOX.contains(a) for a in A)
+        np.testing.assert_allclose(values, q_predict(q, np.hstack([S, A])), rtol=1e-12, atol=1e-15)
+        loop = np.array([search.search(q, s, None, starts[i]).q for i, s in enumerate(S)])
+        if search.start == "previous" and not isinstance(search, RVStartedGradientSearch):
+            assert np.all(values >= q_predict(q, np.hstack([S, starts])))
+        elif fa != "network":  # started at RV actions
+            np.testing.assert_allclose(values, loop, rtol=1e-9)
+
+
+@pytest.mark.parametrize("kernel", [rbf_kernel, product_kernel])
+def test_row_vectorised_rvm_gradient_equals_predict_gradient(kernel):
+    q, rvm = random_model(kernel(), n=15, seed=25), _fitted_rvm()
+    rng = np.random.default_rng(25)
+    X = np.hstack([rng.uniform(-1, 1, (20, DS)), rng.uniform(0, 1, (20, DA))])
+    np.testing.assert_allclose(q.input_gradient(X), q.predict_gradient(X), rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(q_action_gradient_rows(rvm, X, DA), q_action_gradient(rvm, X, DA),
+                               rtol=1e-10, atol=1e-13)
+    assert np.all(BlendedRVM(kernel(), DS + DA).input_gradient(X) == 0.0)
+
+
+def test_lockstep_max_q_of_an_empty_model_is_the_constant():
+    for search in _searches():
+        A, values = search.search_batch(None, np.zeros((3, DS)))
+        np.testing.assert_array_equal(A, np.tile(BOX.centre, (3, 1)))
+        assert np.all(values == 0.0)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from sbrl.optim.scg import SCGResult, scg
+from sbrl.optim.scg import SCGResult, scg, scg_batch
 
 
 def _quadratic(n, seed=0):
@@ -84,3 +84,49 @@ def test_bad_arguments_raise(kw):
     f, g = _rosenbrock()
     with pytest.raises(ValueError, match=next(iter(kw))):
         scg(f, g, np.zeros(2), **kw)
+
+
+# ----- scg_batch: n problems in lockstep -------------------------------------------------------------
+def _wavy_quadratics(n, d, seed=0):
+    """n non-convex problems ½xᵀAᵢx − bᵢᵀx + Σ sin(3x): SCG meets rejected steps, restarts
+    and every stopping rule on them."""
+    rng = np.random.default_rng(seed)
+    M = rng.normal(size=(n, d, d))
+    A = M @ M.transpose(0, 2, 1) + 0.1 * np.eye(d)
+    b = rng.normal(size=(n, d))
+    fi = lambda i, x: 0.5 * x @ A[i] @ x - b[i] @ x + np.sum(np.sin(3 * x))
+    gi = lambda i, x: A[i] @ x - b[i] + 3 * np.cos(3 * x)
+    return fi, gi, rng.normal(size=(n, d))
+
+
+@pytest.mark.parametrize("max_iter", [0, 3, 20, 200])
+def test_scg_batch_is_n_separate_scg_runs_bit_for_bit(max_iter):
+    fi, gi, X0 = _wavy_quadratics(40, 5)
+    calls = []
+
+    def F(X, rows):
+        calls.append(len(rows))
+        return np.array([fi(i, x) for i, x in zip(rows, X)])
+
+    G = lambda X, rows: np.array([gi(i, x) for i, x in zip(rows, X)])
+    batch = scg_batch(F, G, X0, max_iter=max_iter)
+    messages = set()
+    for i in range(len(X0)):
+        one = scg(lambda x: fi(i, x), lambda x: gi(i, x), X0[i], max_iter=max_iter)
+        np.testing.assert_array_equal(batch.x[i], one.x)
+        assert batch.f[i] == one.f
+        assert (batch.n_iter[i], batch.n_fev[i], batch.n_gev[i]) == (one.n_iter, one.n_fev, one.n_gev)
+        assert batch.converged[i] == one.converged and batch.message[i] == one.message
+        np.testing.assert_array_equal(batch.history[i, : one.n_iter + 1], one.history)
+        assert np.all(np.isnan(batch.history[i, one.n_iter + 1:]))
+        messages.add(one.message)
+    assert len(calls) <= 1 + max_iter  # one f call per lockstep iteration, over the active rows
+    assert sorted(calls, reverse=True) == calls  # stopped problems are not evaluated again
+    if max_iter == 200:
+        assert messages == {"x_tol and f_tol satisfied", "search direction vanished"}
+
+
+def test_scg_batch_needs_a_2d_start():
+    f, g = _rosenbrock()
+    with pytest.raises(ValueError, match="2-D"):
+        scg_batch(lambda X, r: f(X), lambda X, r: g(X), np.zeros(2))

@@ -22,9 +22,9 @@ import json
 
 import numpy as np
 
-from sbrl.kernels import Kernel, kernel_from_dict
+from sbrl.kernels import Kernel, ProductKernel, RBFKernel, kernel_from_dict
 
-__all__ = ["BlendedRVM"]
+__all__ = ["BlendedRVM", "expansion_gradient"]
 
 
 class BlendedRVM:
@@ -70,6 +70,14 @@ class BlendedRVM:
             for i, x in enumerate(X):
                 G[i] = self.coef_ @ self.kernel.gradient(x, self.relevance_vectors_)
         return G
+
+    def input_gradient(self, X) -> np.ndarray:
+        """:meth:`predict_gradient` vectorised over the rows of X, (n, d) (equal to rounding:
+        the sums over the bases run in another order). Used by the lockstep action search."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if len(self.coef_) == 0:
+            return np.zeros(X.shape)
+        return expansion_gradient(self.kernel, X, self.relevance_vectors_, self.coef_)
 
     # ----- the weight update rule (Algorithm 2, applied by sbrl.heuristics.UnionBlend) ----------
     def set(self, centres, weights, intercept: float = 0.0) -> None:
@@ -127,3 +135,43 @@ class BlendedRVM:
             fa = cls(kernel_from_dict(json.loads(str(data["kernel"]))), int(data["n_features"]))
             fa.set(data["relevance_vectors"], data["coef"], float(data["intercept"]))
         return fa
+
+
+def expansion_gradient(kernel: Kernel, X, centres, weights, W=None) -> np.ndarray:
+    """∂/∂x_i Σ_j w_j k(x_i, c_j) for every row x_i of X at once, (n, d) — with ``W`` (n, m),
+    Σ_j W_ij w_j ∂k(x_i, c_j)/∂x_i (the product rule's other factors).
+
+    For the RBF kernel, with the kernel's normalisation x̃ = (x − centre)/σ and
+    v_ij = W_ij w_j k(x_i, c_j), this is eq. 5.1 summed over the bases,
+    −2γ (x̃_i Σ_j v_ij − Σ_j v_ij c̃_j) / σ: two matrix products instead of one
+    :meth:`~sbrl.kernels.Kernel.gradient` call per row. A product kernel (§5.2.3) applies
+    the product rule, factor by factor; any other kernel falls back to
+    :meth:`~sbrl.kernels.Kernel.gradient` row by row.
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    C = np.atleast_2d(np.asarray(centres, dtype=float))
+    V = np.broadcast_to(np.asarray(weights, dtype=float), (len(X), len(C)))
+    if W is not None:
+        V = V * W
+    if isinstance(kernel, RBFKernel):
+        V = V * kernel(X, C)
+        Xn, Cn = kernel.normalise(X), kernel.normalise(C)
+        G = -2.0 * kernel.parts().gamma * (Xn * V.sum(axis=1)[:, None] - V @ Cn)
+        _, scale = kernel.offset_scale()
+        return G if scale is None else G * scale
+    if isinstance(kernel, ProductKernel):
+        factors = kernel._factors()
+        values = [kern(X[:, cols], C[:, cols]) for kern, cols in factors]  # each (n, m)
+        G = np.zeros(X.shape)
+        for f, (kern, cols) in enumerate(factors):
+            others = np.ones((len(X), len(C)))
+            for g, v in enumerate(values):
+                if g != f:
+                    others *= v
+            g_f = expansion_gradient(kern, X[:, cols], C[:, cols], V, others)
+            if isinstance(cols, slice):
+                G[:, cols] += g_f
+            else:
+                np.add.at(G, (slice(None), cols), g_f)
+        return G
+    return np.array([(V[i]) @ kernel.gradient(x, C) for i, x in enumerate(X)]).reshape(X.shape)

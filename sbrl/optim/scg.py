@@ -47,7 +47,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["SCGResult", "scg"]
+__all__ = ["SCGResult", "scg", "SCGBatchResult", "scg_batch"]
 
 # Defaults used by Netlab and by Anderson's Python port of Møller's SCG.
 SIGMA0 = 1.0e-6  # finite-difference step for the curvature estimate (Møller's σ)
@@ -92,6 +92,19 @@ class SCGResult:
     message: str = ""
 
 
+def _check_args(max_iter, x_tol, f_tol, sigma0, beta) -> None:
+    if int(max_iter) != max_iter or max_iter < 0:
+        raise ValueError(f"max_iter must be a non-negative integer, got {max_iter!r}")
+    if not x_tol >= 0:
+        raise ValueError(f"x_tol must be >= 0, got {x_tol!r}")
+    if not f_tol >= 0:
+        raise ValueError(f"f_tol must be >= 0, got {f_tol!r}")
+    if not sigma0 > 0:
+        raise ValueError(f"sigma0 must be > 0, got {sigma0!r}")
+    if not beta > 0:
+        raise ValueError(f"beta must be > 0, got {beta!r}")
+
+
 def scg(
     f: Callable[[np.ndarray], float],
     grad: Callable[[np.ndarray], np.ndarray],
@@ -126,112 +139,204 @@ def scg(
     -------
     SCGResult
     """
-    if int(max_iter) != max_iter or max_iter < 0:
-        raise ValueError(f"max_iter must be a non-negative integer, got {max_iter!r}")
-    if not x_tol >= 0:
-        raise ValueError(f"x_tol must be >= 0, got {x_tol!r}")
-    if not f_tol >= 0:
-        raise ValueError(f"f_tol must be >= 0, got {f_tol!r}")
-    if not sigma0 > 0:
-        raise ValueError(f"sigma0 must be > 0, got {sigma0!r}")
-    if not beta > 0:
-        raise ValueError(f"beta must be > 0, got {beta!r}")
+    _check_args(max_iter, x_tol, f_tol, sigma0, beta)
 
     x0 = np.asarray(x0, dtype=float)
     shape = x0.shape
-    x = x0.ravel().copy()
-    n_vars = x.size
 
-    def fun(z):
-        return float(f(z.reshape(shape)))
+    # One problem is the n = 1 case of scg_batch (bit for bit the same arithmetic).
+    def f1(X, rows):
+        return np.array([float(f(X[0].reshape(shape)))])
 
-    def gfun(z):
-        return np.asarray(grad(z.reshape(shape)), dtype=float).ravel()
+    def g1(X, rows):
+        return np.asarray(grad(X[0].reshape(shape)), dtype=float).reshape(1, -1)
 
-    f_old = fun(x)
-    g_new = gfun(x)
-    n_fev, n_gev = 1, 1
-    history = [f_old]
-    if n_vars == 0 or max_iter == 0:
-        return SCGResult(x.reshape(shape), f_old, 0, n_fev, n_gev, False, history,
-                         "max_iter reached" if max_iter == 0 else "no variables")
+    r = scg_batch(f1, g1, x0.reshape(1, -1), max_iter=max_iter, x_tol=x_tol, f_tol=f_tol,
+                  sigma0=sigma0, beta=beta)
+    n_iter = int(r.n_iter[0])
+    return SCGResult(r.x[0].reshape(shape), float(r.f[0]), n_iter, int(r.n_fev[0]), int(r.n_gev[0]),
+                     bool(r.converged[0]), r.history[0, : n_iter + 1].tolist(), r.message[0])
+
+
+# ----- n independent problems in lockstep ------------------------------------------------------------
+@dataclass
+class SCGBatchResult:
+    """Outcome of :func:`scg_batch`: per problem (row), what :class:`SCGResult` holds for one.
+
+    Attributes
+    ----------
+    x : ndarray (n, d)
+        Each problem's best point (its last accepted one).
+    f : ndarray (n,)
+    n_iter, n_fev, n_gev : ndarray (n,) of int
+        Per-problem counts, as :func:`scg` counts them for that problem alone.
+    converged : ndarray (n,) of bool
+    history : ndarray (n, max_iter + 1)
+        Row i is problem i's ``SCGResult.history``, padded with NaN after its ``n_iter + 1``
+        entries.
+    message : list of str
+    n_calls : int
+        Calls of ``f`` plus calls of ``grad`` (each over the rows then active).
+    """
+
+    x: np.ndarray
+    f: np.ndarray
+    n_iter: np.ndarray
+    n_fev: np.ndarray
+    n_gev: np.ndarray
+    converged: np.ndarray
+    history: np.ndarray
+    message: list
+    n_calls: int = 0
+
+
+def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """aᵢᵀbᵢ per row, each by the same ``dot`` kernel as :func:`scg`'s ``a @ b`` (a stacked
+    matmul of 1 × d by d × 1; ``einsum`` or ``(a * b).sum(1)`` sum in another order)."""
+    return np.matmul(a[:, None, :], b[:, :, None]).reshape(len(a))
+
+
+def scg_batch(
+    f: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    grad: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    x0,
+    max_iter: int = 100,
+    x_tol: float = 1e-8,
+    f_tol: float = 1e-8,
+    sigma0: float = SIGMA0,
+    beta: float = BETA_INIT,
+) -> SCGBatchResult:
+    """Minimise n independent objectives by :func:`scg`, in lockstep.
+
+    Row i of ``x0`` (n, d) starts problem i. Every per-problem scalar of :func:`scg` — μ, κ,
+    σ, θ, δ, β, α, Δ, the success flag, the restart counter, the stop flag — is an array of n,
+    and each SCG phase evaluates ``f`` or ``grad`` once for all the problems it concerns:
+
+    f : callable
+        ``f(X, rows) -> (len(rows),)``: objective ``rows[j]`` at the point ``X[j]``.
+    grad : callable
+        ``grad(X, rows) -> (len(rows), d)``: the gradients likewise.
+
+    ``rows`` is an increasing index array; a problem that has stopped is not evaluated again
+    (its state is frozen). Per problem the arithmetic is :func:`scg`'s, step for step (the
+    same branches, in the same order, the inner products by the same ``dot``), so with ``f``
+    and ``grad`` that give each row the bits a one-row call gives, the results are those of
+    n separate :func:`scg` runs exactly; a batched FA evaluation may round differently. (Where a
+    branch test sits at rounding level — Δ ≥ 0 for a step that changes f by ~1 ulp — the two
+    may take different branches; they then differ in steps that change f by ~1 ulp.)
+    Arguments as :func:`scg`; ``max_iter`` bounds every problem's iterations.
+    """
+    _check_args(max_iter, x_tol, f_tol, sigma0, beta)
+    x = np.array(x0, dtype=float)
+    if x.ndim != 2:
+        raise ValueError(f"x0 must be 2-D (n problems, d variables), got shape {x.shape}")
+    n, n_vars = x.shape
+    every = np.arange(n)
+
+    f_old = np.asarray(f(x, every), dtype=float).reshape(n)
+    g_new = np.asarray(grad(x, every), dtype=float).reshape(n, n_vars)
+    n_calls = 2
+    n_fev, n_gev, n_iter = np.ones(n, int), np.ones(n, int), np.zeros(n, int)
+    history = np.full((n, max_iter + 1), np.nan)
+    history[:, 0] = f_old
+    converged = np.zeros(n, bool)
+    if n_vars == 0 or max_iter == 0 or n == 0:
+        msg = "max_iter reached" if max_iter == 0 else "no variables"
+        return SCGBatchResult(x, f_old, n_iter, n_fev, n_gev, converged, history, [msg] * n, n_calls)
 
     g_old = g_new.copy()
-    d = -g_new  # initial search direction: steepest descent
-    success = True
-    n_success = 0
-    beta = float(np.clip(beta, BETA_MIN, BETA_MAX))
+    d = -g_new  # initial search directions: steepest descent
+    success = np.ones(n, bool)
+    n_success = np.zeros(n, int)
+    beta = np.full(n, float(np.clip(beta, BETA_MIN, BETA_MAX)))
     eps = np.finfo(float).eps
-    mu = kappa = theta = 0.0
-    converged, message = False, "max_iter reached"
+    mu, kappa, theta = np.zeros(n), np.zeros(n), np.zeros(n)
+    message = ["max_iter reached"] * n
+    running = np.ones(n, bool)  # not yet stopped
 
-    n_iter = 0
-    while n_iter < max_iter:
-        n_iter += 1
-        if success:
-            # Curvature information along d, only needed after a successful step.
-            mu = float(d @ g_new)  # μ = dᵀg (negative for a descent direction)
-            if mu >= 0.0:  # lost descent (e.g. rounding): restart with steepest descent
-                d = -g_new
-                mu = float(d @ g_new)
-            kappa = float(d @ d)  # |d|²
-            if kappa < eps:
-                converged, message = True, "search direction vanished"
-                n_iter -= 1
+    def stop(rows, why):
+        converged[rows] = True
+        running[rows] = False
+        for i in rows:
+            message[i] = why
+
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(max_iter):
+            act = np.flatnonzero(running)
+            if len(act) == 0:
                 break
-            sigma = sigma0 / np.sqrt(kappa)
-            g_plus = gfun(x + sigma * d)
-            n_gev += 1
-            theta = float(d @ (g_plus - g_new)) / sigma  # θ ≈ dᵀ H d  (Møller step 2)
+            n_iter[act] += 1
 
-        # Scale the curvature: δ = θ + β|d|² (Møller step 3); make it positive (step 4).
-        delta = theta + beta * kappa
-        if delta <= 0.0:
-            delta = beta * kappa
-            beta = beta - theta / kappa
-        alpha = -mu / delta  # step size (Møller step 5)
-
-        # Comparison ratio Δ between actual and quadratic-model decrease (Møller step 6).
-        x_new = x + alpha * d
-        f_new = fun(x_new)
-        n_fev += 1
-        Delta = 2.0 * (f_new - f_old) / (alpha * mu)
-
-        if Delta >= 0.0 and np.isfinite(f_new):
-            success = True
-            n_success += 1
-            step = alpha * d
-            f_change = f_new - f_old
-            x = x_new
-            history.append(f_new)
-            if np.max(np.abs(step)) < x_tol and abs(f_change) < f_tol:
-                f_old = f_new
-                converged, message = True, "x_tol and f_tol satisfied"
+            # Curvature along d, only after a successful step (Møller step 2).
+            s = act[success[act]]
+            if len(s):
+                mu[s] = _rowdot(d[s], g_new[s])  # μ = dᵀg
+                lost = s[mu[s] >= 0.0]  # lost descent: restart with steepest descent
+                d[lost] = -g_new[lost]
+                mu[lost] = _rowdot(d[lost], g_new[lost])
+                kappa[s] = _rowdot(d[s], d[s])  # |d|²
+                gone = s[kappa[s] < eps]
+                if len(gone):
+                    stop(gone, "search direction vanished")
+                    n_iter[gone] -= 1
+                    s = s[kappa[s] >= eps]
+                    act = np.flatnonzero(running)
+                if len(s):
+                    sigma = sigma0 / np.sqrt(kappa[s])
+                    g_plus = np.asarray(grad(x[s] + sigma[:, None] * d[s], s), dtype=float)
+                    n_calls += 1
+                    n_gev[s] += 1
+                    theta[s] = _rowdot(d[s], g_plus - g_new[s]) / sigma  # θ ≈ dᵀ H d
+            if len(act) == 0:
                 break
-            f_old = f_new
-            g_old = g_new
-            g_new = gfun(x)
-            n_gev += 1
-            if float(g_new @ g_new) == 0.0:
-                converged, message = True, "gradient vanished"
-                break
-        else:
-            success = False
-            history.append(f_old)
 
-        # Adapt the scale (Møller steps 7-8).
-        if Delta < 0.25:
-            beta = min(4.0 * beta, BETA_MAX)
-        if Delta > 0.75:
-            beta = max(0.5 * beta, BETA_MIN)
+            # δ = θ + β|d|² (Møller step 3), made positive (step 4); α = −μ/δ (step 5).
+            delta = theta[act] + beta[act] * kappa[act]
+            neg = delta <= 0.0
+            delta[neg] = (beta[act] * kappa[act])[neg]
+            beta[act[neg]] = beta[act[neg]] - theta[act[neg]] / kappa[act[neg]]
+            alpha = -mu[act] / delta
 
-        # New direction (Møller step 9): restart every n_vars successes, else Polak-Ribière.
-        if n_success == n_vars:
-            d = -g_new
-            n_success = 0
-        elif success:
-            gamma = float((g_new - g_old) @ g_new) / (-mu)
-            d = gamma * d - g_new
+            # Comparison ratio Δ (Møller step 6).
+            step = alpha[:, None] * d[act]
+            x_new = x[act] + step
+            f_new = np.asarray(f(x_new, act), dtype=float).reshape(len(act))
+            n_calls += 1
+            n_fev[act] += 1
+            Delta = 2.0 * (f_new - f_old[act]) / (alpha * mu[act])
 
-    return SCGResult(x.reshape(shape), f_old, n_iter, n_fev, n_gev, converged, history,
-                     message)
+            ok = (Delta >= 0.0) & np.isfinite(f_new)
+            success[act] = ok
+            acc = act[ok]
+            n_success[acc] += 1
+            f_change = f_new[ok] - f_old[acc]
+            x[acc] = x_new[ok]
+            history[act, n_iter[act]] = np.where(ok, f_new, f_old[act])
+            f_old[acc] = f_new[ok]
+            small = (np.max(np.abs(step[ok]), axis=1, initial=0.0) < x_tol) & (np.abs(f_change) < f_tol)
+            stop(acc[small], "x_tol and f_tol satisfied")
+            more = acc[~small]
+            if len(more):
+                g_old[more] = g_new[more]
+                g_new[more] = np.asarray(grad(x[more], more), dtype=float)
+                n_calls += 1
+                n_gev[more] += 1
+                stop(more[_rowdot(g_new[more], g_new[more]) == 0.0], "gradient vanished")
+
+            # Adapt the scale (Møller steps 7-8), for the problems still running.
+            keep = running[act]
+            act, Delta = act[keep], Delta[keep]
+            low, high = act[Delta < 0.25], act[Delta > 0.75]
+            beta[low] = np.minimum(4.0 * beta[low], BETA_MAX)
+            beta[high] = np.maximum(0.5 * beta[high], BETA_MIN)
+
+            # New directions (Møller step 9): restart every n_vars successes, else Polak-Ribière.
+            restart = n_success[act] == n_vars
+            r = act[restart]
+            d[r] = -g_new[r]
+            n_success[r] = 0
+            pr = act[~restart & success[act]]
+            gamma = _rowdot(g_new[pr] - g_old[pr], g_new[pr]) / (-mu[pr])
+            d[pr] = gamma[:, None] * d[pr] - g_new[pr]
+
+    return SCGBatchResult(x, f_old, n_iter, n_fev, n_gev, converged, history, message, n_calls)
