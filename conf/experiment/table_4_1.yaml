@@ -5,7 +5,7 @@
 # Protocol of fig-4.3: chunks of 1000 samples, discount 0.99, greedy evaluation from 10
 # fixed start states after every chunk. Exploration: the actor's Gibbs softmax, its
 # temperature decayed like fig-4.3's epsilon (from 1, x0.9885 per minibatch, floor 0.1).
-# Budget: our AOSVR costs ~4-5 s per 1000-step minibatch (two SVR updates per step), so the
+# Budget: our AOSVR costs ~2 s per 1000-step minibatch (two SVR updates per step), so the
 # paper profile learns for 30 minibatches (~2.5 min per run, the sweep within ~30 min of one
 # core) instead of 200; agent.n_minibatches=200 runs the full protocol (~15 min per run).
 defaults:
