@@ -84,13 +84,23 @@ def build_agent(cfg: DictConfig):
 
 
 def run(cfg: DictConfig, run) -> None:
-    """Learn for ``agent.n_episodes`` episodes; log every episode and the final FA."""
+    """Learn for ``agent.n_episodes`` episodes; log every episode and the final FA
+    (``target.npz``), and for fig-5.6's learning stages the FA after episodes 1, 25, 50, 100
+    and the last (``target_ep<e>.npz``: the first episode, "After about 25 episodes", "after
+    50 episodes", half of the 200; §5.3)."""
     from sbrl.agents.replay_rvm import run_episodes
 
     agent = build_agent(cfg)
     n = int(cfg.agent.n_episodes)
+    stages = {1, 25, 50, 100, n}
+
+    def log_episode(episode: int, metrics) -> None:
+        run.log_metrics(episode, metrics)
+        if episode in stages and agent.q is not None:
+            run.log_model(f"target_ep{episode}", agent.q)
+
     with tqdm(total=n, desc=f"{cfg.figure} {cfg.arm} seed={cfg.seed}", leave=False, disable=None) as bar:
-        history = run_episodes(agent, n, run.log_metrics, progress=bar)
+        history = run_episodes(agent, n, log_episode, progress=bar)
     if agent.q is not None:
         run.log_model("target", agent.q)
     steps = [h["steps"] for h in history]

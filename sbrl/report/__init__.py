@@ -7,7 +7,8 @@ For one figure, the report
    fallback from one scale to the other),
 2. calls ``report(runs)`` of the figure's experiment module, which returns the figure, the
    tidy data it plots and the checked claims (:class:`Rendered`),
-3. writes ``<out>/<figure>/figure.png``, ``data.csv``, ``claims.csv`` and ``README.md``,
+3. writes ``<out>/<figure>/figure.png``, ``data.csv``, ``claims.csv`` and ``README.md``
+   (and any other files the report returns, :attr:`Rendered.files`, e.g. an animation),
    logs the same files to the figure's MLflow experiment as a run tagged
    ``sbrl.kind=report``, and rewrites ``<out>/README.md``, the table of every claim of
    every figure rendered there at that scale.
@@ -107,6 +108,10 @@ class Rendered:
     #: The README's caption; default: the first line of the experiment module's docstring.
     #: Set it when the caption states counts, from the runs' params.
     caption: Optional[str] = None
+    #: Other files of the report (e.g. an animated ``learning.gif``), name → content, written
+    #: beside figure.png (and logged with it) for the primary reading; names are plain file
+    #: names, never the report's own (figure.png, data.csv, claims.csv, README.md).
+    files: Dict[str, bytes] = field(default_factory=dict)
 
 
 # --------------------------------------------------------------------------------------
@@ -560,6 +565,7 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     if not parts or parts[0].reading != PRIMARY:
         raise NoRuns(figure, f"{profile} primary-reading", tracking.tracking_uri(), {})
 
+    files = report_files(parts[0].rendered)  # checked before anything is written
     target = Path(out_dir) / figure
     target.mkdir(parents=True, exist_ok=True)
     for old in target.glob("figure-*.png"):  # a reading rendered before and not now
@@ -568,16 +574,34 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
         name = "figure.png" if part.reading == PRIMARY else f"figure-{part.reading}.png"
         part.rendered.figure.savefig(target / name, dpi=120, bbox_inches="tight")
         plt.close(part.rendered.figure)
+    for name, content in files.items():
+        (target / name).write_bytes(content)
     pd.concat([p.rendered.data.assign(reading=p.reading) for p in parts]).to_csv(target / "data.csv", index=False)
     claims = pd.concat([p.claims for p in parts] + extra, ignore_index=True)
     claims.to_csv(target / "claims.csv", index=False)
     (target / "README.md").write_text(_figure_readme(figure, module, parts, claims, target, incomplete))
     write_index(out_dir, scale=runs.profile)
     if log_to_mlflow:
-        _log_report_run(figure, target, every)
+        _log_report_run(figure, target, every, extra=tuple(files))
     log.info("rendered %s (%s, %d runs, readings %s) to %s", figure, every.profile, len(every),
              ", ".join(p.reading for p in parts), target)
     return target
+
+
+REPORT_FILES = ("figure.png", "data.csv", "claims.csv", "README.md")
+
+
+def report_files(rendered: Rendered) -> Dict[str, bytes]:
+    """The extra files of a report (:attr:`Rendered.files`), checked: plain file names that do
+    not replace the report's own files."""
+    files = dict(getattr(rendered, "files", None) or {})
+    for name, content in files.items():
+        if (not name or Path(name).name != name or name in (".", "..") or name in REPORT_FILES
+                or name.startswith("figure-")):
+            raise ValueError(f"report file name {name!r}: a plain file name other than {', '.join(REPORT_FILES)}")
+        if not isinstance(content, (bytes, bytearray)):
+            raise TypeError(f"report file {name!r}: content must be bytes (got {type(content).__name__})")
+    return files
 
 
 def sweep_arms(spec: dict) -> List[str]:
@@ -828,7 +852,7 @@ def _figure_sort_key(name: str):
     return (parts, kind)
 
 
-def _log_report_run(figure: str, target: Path, runs: Runs) -> None:
+def _log_report_run(figure: str, target: Path, runs: Runs, extra: Sequence[str] = ()) -> None:
     client = tracking.client()
     exp_id = tracking.ensure_experiment(client, figure)
     run = tracking.with_retry(
@@ -839,7 +863,7 @@ def _log_report_run(figure: str, target: Path, runs: Runs) -> None:
     )
     status = "FAILED"
     try:
-        for name in ("figure.png", "data.csv", "claims.csv", "README.md"):
+        for name in (*REPORT_FILES, *extra):
             tracking.with_retry(client.log_artifact, run.info.run_id, str(target / name))
         status = "FINISHED"
     finally:
