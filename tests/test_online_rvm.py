@@ -382,3 +382,43 @@ def test_the_compiled_rounds_are_the_python_rounds_bit_for_bit(warm):
         assert a[:4] == b[:4] and a[-1] == b[-1]
         for x, z in zip(a[4:-1], b[4:-1]):
             np.testing.assert_array_equal(x, z)
+
+
+def test_compiled_bookkeeping_equals_the_numpy_expressions():
+    """The compiled incremental/decremental bookkeeping (online.py) gives exactly what the
+    numpy expressions it replaced give, ties in closeness included (older dropped first)."""
+    from sbrl.fa.online import _buffer_keep, _forget, _grow_store
+
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        n, d = int(rng.integers(0, 12)), int(rng.integers(1, 4))
+        X = rng.normal(size=(n, d))
+        G = RBFKernel(1.0)(np.round(X, 1)) if n else np.zeros((0, 0))  # rounded: tied kernel values
+        t, x = rng.normal(size=n), rng.normal(size=d)
+        alpha = np.where(rng.random(n) < 0.4, rng.random(n), np.inf)
+        k_new, bias, a_b = rng.random(n), bool(trial % 2), (np.inf, 0.5)[trial % 3 == 0]
+        Phi, X_all, t_all, a_all, active, act_alpha = _grow_store(G, X, t, alpha, x, 0.25, k_new, 1.0, bias, a_b)
+        ref = np.empty((n + 1, n + 1 + bias))
+        ref[:n, :n], ref[:n, n], ref[n, :n], ref[n, n] = G, k_new, k_new, 1.0
+        if bias:
+            ref[:, n + 1] = 1.0
+        assert np.array_equal(Phi, ref) and np.array_equal(X_all, np.vstack([X, x]))
+        assert np.array_equal(t_all, np.append(t, 0.25)) and np.array_equal(a_all, np.append(alpha, np.inf))
+        ref_active = np.flatnonzero(np.isfinite(a_all))
+        ref_alpha = a_all[ref_active]
+        if bias and np.isfinite(a_b):
+            ref_active, ref_alpha = np.append(ref_active, n + 1), np.append(ref_alpha, a_b)
+        assert active.dtype == np.int64 and np.array_equal(active, ref_active) and np.array_equal(act_alpha, ref_alpha)
+        # the buffer selection of section 3.1.1, as numpy
+        rv = np.isfinite(alpha)
+        for l in range(4):
+            cand = np.flatnonzero(~rv)
+            keep = np.ones(n, dtype=bool)
+            if len(cand) > l:
+                order = (np.argsort(-G[cand][:, rv].max(axis=1), kind="stable") if rv.any()
+                         else np.arange(len(cand)))[: len(cand) - l]
+                keep[cand[order]] = False
+            assert np.array_equal(_buffer_keep(G, rv, l), keep)
+            idx = np.flatnonzero(keep)
+            for got, want in zip(_forget(G, X, t, alpha, keep), (G[np.ix_(idx, idx)], X[idx], t[idx], alpha[idx])):
+                assert np.array_equal(got, want)

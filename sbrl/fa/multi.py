@@ -305,46 +305,52 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         RBF kernel, which all outputs share, one kernel matrix to all outputs' relevance
         vectors is evaluated and split into blocks: its entries are computed independently,
         so each block is exactly the matrix the output would compute alone, and each mean is
-        the same product as in the output's own ``predict``. Cached while every output's
-        relevance vectors, weights, kernel and kernel parameters are the same objects."""
-        sig = []
-        for est in self.estimators_:
+        the same product as in the output's own ``predict``.
+
+        Each output's part (its normalised relevance vectors and weights) is cached while the
+        output's relevance vectors, weights, β, kernel and kernel parameters are the same
+        objects; the plan, while every output's part is. An update of one output (moRVM-SARSA
+        trains only the action taken) therefore rebuilds one part, then joins the parts."""
+        cache = fast_cache(self)
+        parts = cache.get("parts")
+        if parts is None or len(parts) != len(self.estimators_):
+            parts = cache["parts"] = [None] * len(self.estimators_)
+            cache.pop("plan", None)
+        changed = "plan" not in cache
+        for k, est in enumerate(self.estimators_):
             d = est.__dict__
             kern = d.get("kernel_")
-            sig += (d.get("beta_"), d.get("relevance_vectors_"), d.get("coef_"), d.get("intercept_"), kern,
-                    kern.parts() if type(kern) is RBFKernel else None)
-        cache = fast_cache(self)
-        entry = cache.get("plan")
-        if entry is None or len(entry[0]) != len(sig) or not all(map(operator.is_, entry[0], sig)):
-            entry = cache["plan"] = (sig, self._make_plan())
-        return entry[1]
+            sig = (est, d.get("beta_"), d.get("relevance_vectors_"), d.get("coef_"), d.get("intercept_"), kern,
+                   kern.parts() if type(kern) is RBFKernel else None)
+            part = parts[k]
+            if part is None or not all(map(operator.is_, part[0], sig)):
+                parts[k] = (sig, _output_part(est))
+                changed = True
+        if changed:
+            cache["plan"] = self._make_plan([part for _, part in parts], cache)
+        return cache["plan"]
 
-    def _make_plan(self) -> Optional["_PredictPlan"]:
-        fast, blocks, start = [], [], 0
-        for est in self.estimators_:
-            if not hasattr(est, "beta_") or not len(est.relevance_vectors_):
-                blocks.append(None)
-                continue
-            rvn = est._rv_normalised(est.relevance_vectors_)
-            if rvn is None:
-                return None
-            k = rvn.shape[0]
-            fast.append((est.kernel_, rvn))
-            blocks.append((start, start + k, est._weights(), bool(est.bias)))
-            start += k
+    @staticmethod
+    def _make_plan(parts: list, cache: dict) -> Optional["_PredictPlan"]:
+        """Join the outputs' parts into one plan (None if an output cannot take part, fewer
+        than two have relevance vectors, or their RBF parameters differ)."""
+        if any(part is _NOT_RBF for part in parts):
+            return None
+        fast = [part for part in parts if part is not None]
         if len(fast) < 2:
             return None
-        kern0 = fast[0][0]
-        p0 = kern0.parts()
-        for kern, _ in fast:
-            p = kern.parts()
-            if not (
-                p.gamma == p0.gamma
-                and (p.offset is None) == (p0.offset is None)
-                and (p0.offset is None or (np.array_equal(p.offset, p0.offset) and np.array_equal(p.scale, p0.scale)))
-            ):
-                return None
-        return _PredictPlan(kern0, np.vstack([r for _, r in fast]), blocks, fast[0][1].shape[1])
+        p0 = fast[0].parts
+        if not all(_same_rbf(part.parts, p0, cache) for part in fast[1:]):
+            return None
+        blocks, start = [], 0
+        for part in parts:
+            if part is None:
+                blocks.append(None)
+                continue
+            k = part.rvn.shape[0]
+            blocks.append((start, start + k, part.weights, part.bias))
+            start += k
+        return _PredictPlan(fast[0].kernel, np.vstack([part.rvn for part in fast]), blocks, fast[0].rvn.shape[1])
 
     def predict_gradient(self, X: Any) -> np.ndarray:
         """∂f_k(x)/∂x for every row and output: shape (n, K, d)."""
@@ -419,6 +425,50 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
     def _after_load(self) -> None:
         if hasattr(self, "estimators_"):
             self.kernel_ = resolve_kernel(self)
+
+
+class _OutputPart(NamedTuple):
+    """One output's share of the prediction plan."""
+
+    kernel: Any  # the output's RBFKernel
+    parts: Any  # its RBFParts (γ and the normalisation)
+    rvn: np.ndarray  # its relevance vectors, normalised
+    weights: np.ndarray  # its weights (and bias weight)
+    bias: bool
+
+
+#: An output whose kernel values cannot come from the shared matrix (not an RBFKernel).
+_NOT_RBF = object()
+
+
+def _output_part(est: OnlineRVM):
+    """The output's :class:`_OutputPart`; None without relevance vectors (or data): it
+    predicts on its own path; ``_NOT_RBF`` if its kernel cannot be shared."""
+    if not hasattr(est, "beta_") or not len(est.relevance_vectors_):
+        return None
+    rvn = est._rv_normalised(est.relevance_vectors_)
+    if rvn is None:
+        return _NOT_RBF
+    return _OutputPart(est.kernel_, est.kernel_.parts(), rvn, est._weights(), bool(est.bias))
+
+
+def _same_rbf(p, p0, cache: dict) -> bool:
+    """Whether two RBFParts give the same kernel (γ and normalisation); remembered per pair
+    of parts objects (which are fixed while their kernels' parameters are unchanged)."""
+    if p is p0:
+        return True
+    seen = cache.setdefault("same_rbf", {})
+    entry = seen.get((id(p), id(p0)))
+    if entry is None or entry[0] is not p or entry[1] is not p0:
+        same = (
+            p.gamma == p0.gamma
+            and (p.offset is None) == (p0.offset is None)
+            and (p0.offset is None or (np.array_equal(p.offset, p0.offset) and np.array_equal(p.scale, p0.scale)))
+        )
+        if len(seen) > 64:  # parts replaced many times (parameters reassigned): start afresh
+            seen.clear()
+        entry = seen[(id(p), id(p0))] = (p, p0, same)  # holding p, p0 keeps their ids unique
+    return entry[2]
 
 
 class _PredictPlan(NamedTuple):

@@ -22,7 +22,10 @@ Memory is therefore O((#RV + l)²), never O(N²) in the number of samples seen.
 Speed. Step 2 is the one sequential algorithm of :mod:`sbrl.fa.sequential`, compiled with
 its β rounds for a single output (≈ 150 µs per ``partial_fit`` row with ~20 stored samples,
 ``bench/bench_rvm.py``); the targets refresh reads k(x_j, x_r) off ``gram_`` instead of
-evaluating the kernel.
+evaluating the kernel. The bookkeeping of steps 1 and 3 (growing the store and Φ, the
+buffer selection, shrinking the store) is compiled too (:func:`_grow_store`,
+:func:`_buffer_keep`, :func:`_forget`): it only copies and compares numbers, so its results
+are those of the numpy expressions it replaces, in one call instead of ~30 small ones.
 
 The posterior (μ, Σ) reported after a sample is the one fitted on the stored samples
 *including* the new one, before the decremental step forgets samples: forgetting a sample
@@ -59,6 +62,7 @@ from __future__ import annotations
 from typing import Any, NamedTuple, Optional, Tuple
 
 import numpy as np
+from numba import njit
 
 from ..kernels import RBFKernel
 from ._base import BaseRVM, fast_cache, kernel_features, resolve_kernel, single_threaded_blas
@@ -291,37 +295,16 @@ class OnlineRVM(BaseRVM):
             k_nn = 1.0  # RBFKernel.diag
         else:
             k_nn = float(self.kernel_.diag(x[None, :])[0])
+        k_new = self._kernel_column(x) if n else np.zeros(0)
         # Φ = [G | 1]: the grown kernel matrix G (n+1, n+1), then the bias column
-        Phi = np.empty((n + 1, n + 1 + bias))
-        if n:
-            k_new = self._kernel_column(x)
-            Phi[:n, :n] = self.gram_
-            Phi[:n, n] = k_new
-            Phi[n, :n] = k_new
-        Phi[n, n] = k_nn
-        if bias:
-            Phi[:, n + 1] = 1.0
-            self.gram_ = Phi[:, : n + 1]
-        else:
-            self.gram_ = Phi
-        X_new = np.empty((n + 1, x.shape[0]))
-        X_new[:n] = self.stored_X_
-        X_new[n] = x
+        Phi, X_new, t_all, a_all, active, alpha = _grow_store(
+            self.gram_, self.stored_X_, self.stored_t_, self.stored_alpha_, x, float(t), k_new, k_nn, bias,
+            float(self.intercept_alpha_))
+        self.gram_ = Phi[:, : n + 1] if bias else Phi
         self.stored_X_ = X_new
-        t_all = np.empty(n + 1)
-        t_all[:n] = self.stored_t_
-        t_all[n] = t
         self.stored_t_ = t_all
-        a_all = np.empty(n + 1)
-        a_all[:n] = self.stored_alpha_
-        a_all[n] = np.inf
         self.stored_alpha_ = a_all
         self.n_samples_seen_ += 1
-        active = np.flatnonzero(np.isfinite(a_all))
-        alpha = a_all[active]
-        if bias and np.isfinite(self.intercept_alpha_):
-            active = np.append(active, n + 1)
-            alpha = np.append(alpha, self.intercept_alpha_)
         if hasattr(self, "beta_"):
             beta = self.beta_
         elif self.beta_init is not None:
@@ -363,13 +346,9 @@ class OnlineRVM(BaseRVM):
             if self.n_unconverged_ == 1:
                 _warn_unconverged(self, "per-sample fits that stop at max_iter are counted in n_unconverged_")
         self.scores_ = np.asarray([fit.log_evidence])
-        new_alpha = np.full(n, np.inf)
-        kmask = act < n
-        new_alpha[act[kmask]] = alpha[kmask]
-        self.stored_alpha_ = new_alpha
         # -- decremental step ------------------------------------------------------------
-        rv = np.isfinite(new_alpha)
-        keep = self._select_buffer(rv)
+        # α of the stored samples (∞: not an RV), and which of them to keep
+        new_alpha, keep = _decremental_alpha_keep(self.gram_, act, alpha, n, int(self.buffer_size))
         lam = forgetting_factor(self.beta_memory)
         if lam != 1.0:
             # older forgotten residuals count for less: one factor λ per sample seen
@@ -382,18 +361,15 @@ class OnlineRVM(BaseRVM):
                 r = fit.residuals[gone]
                 self.forgotten_n_ += int(gone.sum())
                 self.forgotten_rss_ += float(r @ r)
-            idx = np.flatnonzero(keep)
-            self.gram_ = self.gram_[np.ix_(idx, idx)]
-            self.stored_X_ = self.stored_X_[idx]
-            self.stored_t_ = self.stored_t_[idx]
-            self.stored_alpha_ = new_alpha[idx]
-            rv = rv[idx]
-        elif self.bias:
-            self.gram_ = np.ascontiguousarray(self.gram_)
+            self.gram_, self.stored_X_, self.stored_t_, self.stored_alpha_ = _forget(
+                self.gram_, self.stored_X_, self.stored_t_, new_alpha, keep)
+        else:
+            self.stored_alpha_ = new_alpha
+            if self.bias:
+                self.gram_ = np.ascontiguousarray(self.gram_)
         # relevance_indices_ would index a store that keeps changing: not kept online
         self.__dict__.pop("relevance_indices_", None)
-        self.buffer_ = self.stored_X_[~rv]
-        self.buffer_targets_ = self.stored_t_[~rv]
+        self.buffer_, self.buffer_targets_ = _buffer_of(self.stored_X_, self.stored_t_, self.stored_alpha_)
 
     def _set_batch_solution(self, X: np.ndarray, t: np.ndarray, st: SparseBayesState, n_iter: int,
                             converged: bool) -> None:
@@ -433,20 +409,152 @@ class OnlineRVM(BaseRVM):
         """Which stored samples to keep: all RVs, and at most ``buffer_size`` others. While
         too many candidates remain, drop the one closest to the RVs (largest kernel value to
         its nearest RV, section 3.1.1); with no RVs, drop the oldest."""
-        cand = np.flatnonzero(~rv)
-        excess = len(cand) - int(self.buffer_size)
-        if excess <= 0:
-            return np.ones(len(rv), dtype=bool)
-        if rv.any():
-            closeness = self.gram_[cand][:, rv].max(axis=1)
-            # dropping one candidate does not change the others' closeness to the RVs, so
-            # "repeatedly drop the closest" = drop the `excess` closest (stable: older first)
-            order = np.argsort(-closeness, kind="stable")[:excess]
-        else:
-            order = np.arange(excess)
-        keep = np.ones(len(rv), dtype=bool)
-        keep[cand[order]] = False
+        return _buffer_keep(self.gram_, np.asarray(rv, dtype=bool), int(self.buffer_size))
+
+
+# -- the compiled bookkeeping of the incremental and decremental steps -------------------
+_jit = njit(cache=True, nogil=True)
+
+
+@_jit
+def _grow_store(gram, X, t, alpha, x, t_new, k_new, k_nn, bias, intercept_alpha):
+    """The incremental step (section 3.1): the store (X, t, α) with the sample (x, t_new)
+    appended (α = ∞: not yet an RV) and Φ = [G | 1], the kernel matrix G grown by the new
+    sample's column k_new and k(x, x) = k_nn, then (``bias``) the bias column. Also the warm
+    start: the in-model candidates (finite α, then the bias if its α is finite) and their α."""
+    n, d = X.shape
+    Phi = np.empty((n + 1, n + 1 + bias))
+    for i in range(n):
+        for j in range(n):
+            Phi[i, j] = gram[i, j]
+        Phi[i, n] = k_new[i]
+        Phi[n, i] = k_new[i]
+    Phi[n, n] = k_nn
+    if bias:
+        for i in range(n + 1):
+            Phi[i, n + 1] = 1.0
+    X_all = np.empty((n + 1, d))
+    X_all[:n] = X
+    X_all[n] = x
+    t_all = np.empty(n + 1)
+    t_all[:n] = t
+    t_all[n] = t_new
+    a_all = np.empty(n + 1)
+    a_all[:n] = alpha
+    a_all[n] = np.inf
+    with_bias = bias and np.isfinite(intercept_alpha)
+    m = 0
+    for i in range(n + 1):
+        if np.isfinite(a_all[i]):
+            m += 1
+    active = np.empty(m + with_bias, dtype=np.int64)
+    active_alpha = np.empty(m + with_bias)
+    m = 0
+    for i in range(n + 1):
+        if np.isfinite(a_all[i]):
+            active[m] = i
+            active_alpha[m] = a_all[i]
+            m += 1
+    if with_bias:
+        active[m] = n + 1
+        active_alpha[m] = intercept_alpha
+    return Phi, X_all, t_all, a_all, active, active_alpha
+
+
+@_jit
+def _buffer_keep(gram, rv, buffer_size):
+    """Which stored samples to keep (see :meth:`OnlineRVM._select_buffer`): the candidates
+    (non-RVs) in order of decreasing closeness max_r k(x_j, x_r) to the RVs, ties older
+    first (a stable sort), lose the first ``excess``; with no RVs, the oldest go."""
+    n = rv.shape[0]
+    keep = np.ones(n, dtype=np.bool_)
+    n_cand = 0
+    for j in range(n):
+        if not rv[j]:
+            n_cand += 1
+    excess = n_cand - buffer_size
+    if excess <= 0:
         return keep
+    cand = np.empty(n_cand, dtype=np.int64)
+    c = 0
+    for j in range(n):
+        if not rv[j]:
+            cand[c] = j
+            c += 1
+    if n_cand == n:  # no RVs
+        for c in range(excess):
+            keep[cand[c]] = False
+        return keep
+    neg_closeness = np.empty(n_cand)
+    for c in range(n_cand):
+        best = -np.inf
+        for r in range(n):
+            if rv[r] and gram[cand[c], r] > best:
+                best = gram[cand[c], r]
+        neg_closeness[c] = -best
+    order = np.argsort(neg_closeness, kind="mergesort")  # stable
+    for c in range(excess):
+        keep[cand[order[c]]] = False
+    return keep
+
+
+@_jit
+def _decremental_alpha_keep(gram, act, alpha, n, buffer_size):
+    """After a sample's fit: each stored sample's α (∞ unless an in-model kernel basis, a
+    candidate index < n; the bias is n) and which samples to keep (:func:`_buffer_keep`)."""
+    new_alpha = np.full(n, np.inf)
+    for i in range(act.shape[0]):
+        if act[i] < n:
+            new_alpha[act[i]] = alpha[i]
+    rv = np.empty(n, dtype=np.bool_)
+    for j in range(n):
+        rv[j] = np.isfinite(new_alpha[j])
+    return new_alpha, _buffer_keep(gram, rv, buffer_size)
+
+
+@_jit
+def _forget(gram, X, t, alpha, keep):
+    """The decremental step's removal: the kept samples' rows and columns of G and their
+    (x, t, α), in order."""
+    m = 0
+    for j in range(keep.shape[0]):
+        if keep[j]:
+            m += 1
+    idx = np.empty(m, dtype=np.int64)
+    m = 0
+    for j in range(keep.shape[0]):
+        if keep[j]:
+            idx[m] = j
+            m += 1
+    G = np.empty((m, m))
+    X_kept = np.empty((m, X.shape[1]))
+    t_kept = np.empty(m)
+    a_kept = np.empty(m)
+    for i in range(m):
+        for j in range(m):
+            G[i, j] = gram[idx[i], idx[j]]
+        X_kept[i] = X[idx[i]]
+        t_kept[i] = t[idx[i]]
+        a_kept[i] = alpha[idx[i]]
+    return G, X_kept, t_kept, a_kept
+
+
+@_jit
+def _buffer_of(X, t, alpha):
+    """The buffer: the stored samples that are not RVs (α = ∞), inputs and targets."""
+    m = 0
+    for j in range(alpha.shape[0]):
+        if not np.isfinite(alpha[j]):
+            m += 1
+    X_buf = np.empty((m, X.shape[1]))
+    t_buf = np.empty(m)
+    m = 0
+    for j in range(alpha.shape[0]):
+        if not np.isfinite(alpha[j]):
+            X_buf[m] = X[j]
+            t_buf[m] = t[j]
+            m += 1
+    return X_buf, t_buf
 
 
 def forgetting_factor(beta_memory: Optional[float]) -> float:
