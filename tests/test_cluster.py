@@ -140,8 +140,9 @@ def test_submitit_sweep_logs_to_a_tracking_server_and_reports_from_it(tracking_s
 
     env = dict(os.environ, MLFLOW_TRACKING_URI=url, MPLBACKEND="Agg")
     out = tmp_path / "report"
-    report = subprocess.run([sys.executable, "-m", "sbrl.report", "fig-3.1", "--profile", "smoke", "--out", str(out)],
-                            env=env, cwd=work, capture_output=True, text=True, timeout=180)
+    # one seed of the smoke profile's two: an incomplete primary reading, rendered on request
+    report = subprocess.run([sys.executable, "-m", "sbrl.report", "fig-3.1", "--profile", "smoke", "--out", str(out),
+                             "--allow-incomplete"], env=env, cwd=work, capture_output=True, text=True, timeout=180)
     assert report.returncode == 0, report.stderr[-3000:]
     claims = pd.read_csv(out / "fig-3.1" / "claims.csv")
     assert set(claims.claim_id) == set(fig_3_1.CLAIMS)
