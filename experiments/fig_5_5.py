@@ -40,6 +40,29 @@ PAPER_STEPS = 137  # "it finds a good solution to reach the goal in 137 steps" (
 SETTLED_FROM = 50  # "after 50 episodes of experience the transient curve quickly converges" (§5.3)
 WINDOW = 10        # the last episodes that make "the learned policy"
 
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 10 paper runs of the RV-sampling arm (primary reading) of 2026-12-16"
+PAPER_NOTES_COMMITS = ("c7b0cee",)
+PAPER_NOTES = """\
+- **RV sampling does not learn the task here.** 5% of the episodes after the 50th reach the
+  goal (0.046 [0, 0.107]); 8 of 10 runs never do after episode 50, the other two in 19% and
+  24% of them; the last 10 episodes take 944 steps on average (the text: 137). Both
+  C-5.5-converges and C-5.5-reaches-goal fail under the primary readings.
+- **The RV action set collapses.** Every fit keeps about 100 RVs (the 100-iteration cap of the
+  text: one basis per iteration) but their actions are 3.1 distinct ones at the end: the greedy
+  policy revisits the few actions already in the RVs (eq. 5.2), an exploratory action enters
+  the model only if a fit keeps its sample, and none of the kept actions curls the arm to the
+  goal. The text's "two core actions" (fig-5.6) reached it; ours are as few, but not those.
+- **The kernel is local in states.** γ_k = 10 on the 118 inputs standardised by the env's
+  bounds: in seed 0's final model the median kernel value between two RVs is 3e-18 and the
+  99th percentile 0.05, so Q generalises to states close to an RV only. How the text scaled
+  its inputs for γ_k = 10 is not said; a width per input dimension (γ_k / d) is the obvious
+  other reading, not run yet.
+- **Not run yet**: the network with gradient action search (about 10 s per 1000-step episode,
+  8 ms per action against RV sampling's 0.07 ms) and gradient search from the RV actions
+  (about 0.2 s per action), hence C-5.5-cheap-search undecided and the report incomplete.
+"""
+
 
 # ----- the job -------------------------------------------------------------------------
 def state_action_bounds(env) -> list:
@@ -126,7 +149,7 @@ def per_run(history, arm: str, key: str) -> np.ndarray:
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Claim, Evidence, Rendered
+    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
 
     keys = ["steps", "total_reward", "reached_goal", "n_rv", "n_rv_actions", "time_action_selection_per_step",
             "time_fit", "accepted"]
@@ -149,8 +172,9 @@ def report(runs):
     fig.tight_layout()
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
 
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
     if "rv_sampling" not in arms:
-        return Rendered(fig, data, [Claim(c, "", "needs the rv_sampling arm") for c in CLAIMS])
+        return Rendered(fig, data, [Claim(c, "", "needs the rv_sampling arm") for c in CLAIMS], paper_notes=paper_notes)
     reached = per_run(history, "rv_sampling", "reached_goal")
     steps = per_run(history, "rv_sampling", "steps")
     n_ep = reached.shape[1]
@@ -192,7 +216,7 @@ def report(runs):
                  "condition, read from the steps"))
     else:
         claims.append(Claim("C-5.5-cheap-search", "", "needs the nn_gradient arm"))
-    return Rendered(figure=fig, data=data, claims=claims, notes=arm_notes(history, arms))
+    return Rendered(figure=fig, data=data, claims=claims, notes=arm_notes(history, arms), paper_notes=paper_notes)
 
 
 def arm_notes(history, arms) -> str:

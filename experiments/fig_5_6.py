@@ -314,11 +314,28 @@ def _runs_text(chosen: np.ndarray, limit: int = 12) -> str:
     return ", ".join(parts[:limit]) + (f", … ({len(parts)} runs)" if len(parts) > limit else "")
 
 
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 10 paper runs of fig-5.5's RV-sampling arm (primary reading) of 2026-12-16"
+PAPER_NOTES_COMMITS = ("c7b0cee",)
+PAPER_NOTES = """\
+- **Few actions, but many RVs.** The final RVs' actions reduce to 2–5 patterns per run (3.1 on
+  average; the text: 2), which is the text's observation; but each fit keeps about 100 RVs
+  (98.9 on average: the 100-iteration cap adds one basis per iteration, and with a kernel this
+  local in states almost every added basis is kept), not 21, so C-5.6-core-actions fails on
+  the size of the RV set.
+- **Two patterns can reach the goal.** Seed 1's greedy arm alternates its 2 patterns and
+  touches the goal in 287 steps (4 pattern switches), the behaviour the text describes
+  ("alternated to curl the octopus arm"); the other 9 runs' greedy arms do not reach it in
+  1000 steps, switching patterns hundreds of times (fig-5.5's notes: the agent does not learn
+  the task here).
+"""
+
+
 def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Evidence, Rendered
+    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
     from sbrl.report.verdicts import margins
 
     frame = runs.frame.sort_values("seed").reset_index(drop=True)
@@ -402,7 +419,8 @@ def report(runs):
     gif_stages = stages or [final]
     files["learning.gif"] = learning_gif(gif_stages)
     return Rendered(figure=fig, data=data, claims=[claim], files=files,
-                    notes=notes(runs, per_run, per_stage, pats, final, first.seed, len(gif_stages)))
+                    notes=notes(runs, per_run, per_stage, pats, final, first.seed, len(gif_stages)),
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS))
 
 
 def _steps_text(steps: float, reached: float) -> str:

@@ -182,7 +182,7 @@ def test_paper_runs_are_used_when_both_exist(smoke_store, dirs, tmp_path, monkey
     assert f"{n_primary} paper runs" in readme.split("## Notes on the paper runs")[1]
     assert fig_4_3.PAPER_NOTES.splitlines()[0].strip() in readme
     assert "Claim definitions: [CATALOGUE.md](../../CATALOGUE.md)." in readme
-    assert "Re-render: `python -m sbrl.report fig-4.3`." in readme
+    assert "Re-render: `python -m sbrl.report fig-4.3 --allow-incomplete`." in readme
     index = (reports / "README.md").read_text()
     assert "[CATALOGUE.md](../CATALOGUE.md)" in index and "C-9.9-stray" not in index
     assert f"| paper | {n_primary} |" in index and "| smoke |" not in index

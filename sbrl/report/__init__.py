@@ -493,11 +493,13 @@ def not_rendered_message(err: NoRuns, out_dir: Union[str, Path, None] = None) ->
     return f"{err}; {_shown(target)} {kept} ({hint})"
 
 
-def rerender_command(figure: str, profile: str, out_dir: Path) -> str:
+def rerender_command(figure: str, profile: str, out_dir: Path, allow_incomplete: bool = False) -> str:
     """The command that regenerates this report (``python -m sbrl.report fig-4.3``)."""
     words = ["python", "-m", "sbrl.report", figure]
     if profile != "paper":
         words += ["--profile", profile]
+    if allow_incomplete:
+        words += ["--allow-incomplete"]
     if not _same_dir(out_dir, output_dir(profile, None)):
         words += ["--out", _repo_path(out_dir)]
     return " ".join(shlex.quote(w) for w in words)
@@ -773,9 +775,10 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
     if rendered.paper_notes is not None and runs.profile == "paper":
         lines += ["", "## Notes on the paper runs", "", _paper_notes_origin(rendered.paper_notes, runs), "",
                   rendered.paper_notes.text.strip()]
+    partial = any(reading == PRIMARY for reading, _ in incomplete)  # rendered with allow_incomplete
     lines += ["", "Data: [data.csv](data.csv) (what the figures plot, by reading), [claims.csv](claims.csv). "
               f"Claim definitions: [CATALOGUE.md]({_catalogue_link(target)}).",
-              f"Re-render: `{rerender_command(figure, runs.profile, target.parent)}`.", ""]
+              f"Re-render: `{rerender_command(figure, runs.profile, target.parent, partial)}`.", ""]
     return "\n".join(lines)
 
 
