@@ -41,7 +41,7 @@ SETTLED_FROM = 50  # "after 50 episodes of experience the transient curve quickl
 WINDOW = 10        # the last episodes that make "the learned policy"
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 10 paper runs of the RV-sampling arm (primary reading) of 2026-12-16"
+PAPER_NOTES_RUNS = "the 20 paper runs of the RV-sampling arm (primary and rvm_bias readings) of 2026-12-16"
 PAPER_NOTES_COMMITS = ("c7b0cee",)
 PAPER_NOTES = """\
 - **RV sampling does not learn the task here.** 5% of the episodes after the 50th reach the
@@ -58,6 +58,11 @@ PAPER_NOTES = """\
   99th percentile 0.05, so Q generalises to states close to an RV only. How the text scaled
   its inputs for γ_k = 10 is not said; a width per input dimension (γ_k / d) is the obvious
   other reading, not run yet.
+- **With the bias (`rvm_bias`) the agent keeps no RV at all**: 0 RVs in every episode of all
+  10 runs, so RV sampling never has an action and the arm acts at random throughout; it never
+  touches the goal. The bias fits the constant targets of the unsuccessful episodes by itself,
+  as the reading's file predicts: the primary reading (no bias) is the one under which the
+  text's "it accumulates the RV samples" can happen.
 - **Not run yet**: the network with gradient action search (about 10 s per 1000-step episode,
   8 ms per action against RV sampling's 0.07 ms) and gradient search from the RV actions
   (about 0.2 s per action), hence C-5.5-cheap-search undecided and the report incomplete.
