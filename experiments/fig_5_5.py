@@ -56,8 +56,10 @@ PAPER_NOTES = """\
 - **The kernel is local in states.** γ_k = 10 on the 118 inputs standardised by the env's
   bounds: in seed 0's final model the median kernel value between two RVs is 3e-18 and the
   99th percentile 0.05, so Q generalises to states close to an RV only. How the text scaled
-  its inputs for γ_k = 10 is not said; a width per input dimension (γ_k / d) is the obvious
-  other reading, not run yet.
+  its inputs for γ_k = 10 is not said; a width per input dimension (γ_k / d = 0.085) is the
+  obvious other reading. A 2-seed pilot of it (`fa.gamma=0.0847`, not in this report) learned
+  no better: 0% and 0.7% of the episodes after the 50th reached the goal, and the RV actions
+  stayed 100 distinct ones (no collapse, and no success to build on either).
 - **With the bias (`rvm_bias`) the agent keeps no RV at all**: 0 RVs in every episode of all
   10 runs, so RV sampling never has an action and the arm acts at random throughout; it never
   touches the goal. The bias fits the constant targets of the unsuccessful episodes by itself,
