@@ -49,17 +49,24 @@ def _init_params(fa_cfg):
     return inspect.signature(getattr(importlib.import_module(module), name)).parameters
 
 
+def build_heuristics(a: DictConfig):
+    """(filter, blend, transfer) of an agent config (``filter``, ``filter_threshold``, ``blend``,
+    ``blend_c``, ``blend_discarded``, ``transfer``): the heuristics of :mod:`sbrl.heuristics`."""
+    filter_cls = heuristics.FILTERS[a.filter]
+    filter_ = filter_cls(a.filter_threshold) if issubclass(filter_cls, heuristics.RMSEFilter) else filter_cls()
+    blend = (heuristics.BLENDS[a.blend](a.blend_c, discarded=a.blend_discarded) if a.blend == "union"
+             else heuristics.BLENDS[a.blend]())
+    return filter_, blend, heuristics.TRANSFERS[a.transfer]()
+
+
 def build_fitted_q(cfg: DictConfig):
     from sbrl.agents.fitted_q import FittedQAgent
 
     a = cfg.agent
     fa = build_fa(cfg)
-    filter_cls = heuristics.FILTERS[a.filter]
-    filter_ = filter_cls(a.filter_threshold) if issubclass(filter_cls, heuristics.RMSEFilter) else filter_cls()
-    blend = (heuristics.BLENDS[a.blend](a.blend_c, discarded=a.blend_discarded) if a.blend == "union"
-             else heuristics.BLENDS[a.blend]())
+    filter_, blend, transfer = build_heuristics(a)
     return FittedQAgent(
-        env_cfg=cfg.env, fa=fa, filter=filter_, blend=blend, transfer=heuristics.TRANSFERS[a.transfer](),
+        env_cfg=cfg.env, fa=fa, filter=filter_, blend=blend, transfer=transfer,
         exploration=instantiate(cfg.exploration), rng=rng(cfg.seed, "exploration"),
         env_seed=child_seed(cfg.seed, "env"), gamma=a.discount, samples_per_minibatch=a.samples_per_minibatch,
         warm_start=a.warm_start, kernel_gamma=cfg.fa.get("gamma"), bellman_target=a.bellman_target,

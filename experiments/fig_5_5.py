@@ -26,7 +26,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig
 from tqdm import tqdm
 
-from sbrl import heuristics
+from experiments._rl import build_heuristics
 from sbrl.agents.common import make_env
 from sbrl.seeding import child_seed, rng
 
@@ -101,13 +101,10 @@ def build_agent(cfg: DictConfig):
     if "random_state" in cfg.fa:
         overrides["random_state"] = child_seed(cfg.seed, "fa")
     fa = instantiate(cfg.fa, **overrides)
-    filter_cls = heuristics.FILTERS[a.filter]
-    filter_ = filter_cls(a.filter_threshold) if issubclass(filter_cls, heuristics.RMSEFilter) else filter_cls()
-    blend = (heuristics.BLENDS[a.blend](a.blend_c, discarded=a.blend_discarded) if a.blend == "union"
-             else heuristics.BLENDS[a.blend]())
+    filter_, blend, transfer = build_heuristics(a)
     return ReplayRVMAgent(
         env=env, fa=fa, search=build_search(a), exploration=instantiate(cfg.exploration),
-        filter=filter_, blend=blend, transfer=heuristics.TRANSFERS[a.transfer](),
+        filter=filter_, blend=blend, transfer=transfer,
         rng=rng(cfg.seed, "exploration"), env_seed=child_seed(cfg.seed, "env"), gamma=a.discount,
         batch=a.batch, replay_as_initial_basis=a.replay_as_initial_basis, warm_start=a.warm_start,
         max_episode_steps=a.max_episode_steps)

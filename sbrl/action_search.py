@@ -47,6 +47,7 @@ uniform random action in the box, otherwise the search's action.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import NamedTuple, Optional
 
@@ -197,7 +198,7 @@ def _states_starts(states, starts, box: ActionBox):
 
 
 # ----- the searches --------------------------------------------------------------------------------
-class ActionSearch:
+class ActionSearch(ABC):
     """A continuous-action argmax over Q(s, ·) on an :class:`ActionBox`.
 
     ``box`` may be left None at construction: the agent binds it to its env's action space."""
@@ -232,8 +233,10 @@ class ActionSearch:
             out[i] = self.search(q_fa, s, None, None if starts is None else starts[i]).q
         return out
 
+    @abstractmethod
     def _search(self, q_fa, state: np.ndarray, start: Optional[np.ndarray]) -> SearchResult:
-        raise NotImplementedError
+        """The search itself, for a model with at least one kernel basis (``search`` handles
+        the empty model)."""
 
 
 class RVSampling(ActionSearch):

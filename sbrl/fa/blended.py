@@ -22,6 +22,7 @@ import json
 
 import numpy as np
 
+from sbrl.fa.target import kept_among, union_merge
 from sbrl.kernels import Kernel, ProductKernel, RBFKernel, kernel_from_dict
 
 __all__ = ["BlendedRVM", "expansion_gradient"]
@@ -94,26 +95,12 @@ class BlendedRVM:
         """RV ← RV ∪ RV(new);  w ← (1 − c) w + c w_new;  b ← (1 − c) b + c b_new (Algorithm 2).
         A basis missing on one side has weight 0 there; bases match by exact input vector
         (replayed samples are copies of the stored ones)."""
-        new_c = np.asarray(centres, dtype=float).reshape(-1, self.n_features)
-        new_w = np.asarray(weights, dtype=float).ravel()
-        index = {row.tobytes(): i for i, row in enumerate(self.relevance_vectors_)}
-        merged_c = list(self.relevance_vectors_)
-        merged_w = list((1.0 - c) * self.coef_)
-        for row, w in zip(new_c, new_w):
-            i = index.get(row.tobytes())
-            if i is None:
-                index[row.tobytes()] = len(merged_c)
-                merged_c.append(row)
-                merged_w.append(c * w)
-            else:
-                merged_w[i] += c * w
-        self.set(np.array(merged_c).reshape(-1, self.n_features), np.array(merged_w),
-                 (1.0 - c) * self.intercept_ + c * float(intercept))
+        merged_c, merged_w = union_merge(self.relevance_vectors_, self.coef_, centres, weights, c)
+        self.set(merged_c, merged_w, (1.0 - c) * self.intercept_ + c * float(intercept))
 
     def keep_only(self, centres) -> None:
         """Drop every basis not among ``centres`` (exact match): UnionBlend's ``discarded="zero"``."""
-        wanted = {row.tobytes() for row in np.asarray(centres, dtype=float).reshape(-1, self.n_features)}
-        keep = np.array([row.tobytes() in wanted for row in self.relevance_vectors_], dtype=bool)
+        keep = kept_among(self.relevance_vectors_, centres)
         self.set(self.relevance_vectors_[keep], self.coef_[keep], self.intercept_)
 
     def n_active(self, threshold: float = 1e-5) -> int:

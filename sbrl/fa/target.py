@@ -23,6 +23,35 @@ import numpy as np
 from sbrl.kernels import RBFKernel
 
 
+
+def union_merge(centres: np.ndarray, weights: np.ndarray, new_centres: np.ndarray, new_weights: np.ndarray,
+                c: float):
+    """Algorithm 2's union blend of two kernel expansions: RV ← RV ∪ RV(new), w ← (1 − c) w +
+    c w(new), a basis missing on one side weighing 0 there. Bases are matched by their exact
+    input vector (transferred or replayed RVs are copies). Returns (centres, weights), the
+    old bases first in their order, then the new ones."""
+    d = centres.shape[1]
+    index = {row.tobytes(): i for i, row in enumerate(centres)}
+    merged_c = list(centres)
+    merged_w = list((1.0 - c) * weights)
+    new_centres = np.asarray(new_centres, dtype=float).reshape(-1, d)
+    for row, w_new in zip(new_centres, np.asarray(new_weights, dtype=float).ravel()):
+        i = index.get(row.tobytes())
+        if i is None:
+            index[row.tobytes()] = len(merged_c)
+            merged_c.append(row)
+            merged_w.append(c * w_new)
+        else:
+            merged_w[i] += c * w_new
+    return np.array(merged_c).reshape(-1, d), np.array(merged_w)
+
+
+def kept_among(centres: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """Mask of the rows of ``centres`` that are among ``wanted`` (exact input vectors): the
+    bases a ``discard_zero`` blend keeps."""
+    rows = {row.tobytes() for row in np.asarray(wanted, dtype=float).reshape(-1, centres.shape[1])}
+    return np.array([row.tobytes() in rows for row in centres], dtype=bool)
+
 class KernelExpansion:
     """Q(x) = Σ w_i k(x, x_i) + b for :class:`sbrl.kernels.RBFKernel` on bounded inputs."""
 
@@ -63,25 +92,13 @@ class KernelExpansion:
         Bases are matched by their exact input vector (transferred RVs are copies)."""
         d = self.kernel.n_features
         centres = np.asarray(centres, dtype=float).reshape(len(weights), d)
-        index = {row.tobytes(): i for i, row in enumerate(self.centres)}
-        merged_c = list(self.centres)
-        merged_w = list((1.0 - c) * self.weights)
-        for row, w_new in zip(centres, np.asarray(weights, dtype=float)):
-            i = index.get(row.tobytes())
-            if i is None:
-                index[row.tobytes()] = len(merged_c)
-                merged_c.append(row)
-                merged_w.append(c * w_new)
-            else:
-                merged_w[i] += c * w_new
-        self.set(np.array(merged_c).reshape(-1, d), np.array(merged_w), (1.0 - c) * self.intercept + c * intercept)
+        merged_c, merged_w = union_merge(self.centres.reshape(-1, d), self.weights, centres, weights, c)
+        self.set(merged_c, merged_w, (1.0 - c) * self.intercept + c * intercept)
 
     def keep_only(self, centres: np.ndarray) -> None:
         """Drop every basis not in ``centres`` (matched by exact input vector): the
         ``discard_zero`` reading of "The weights for discarded RVs become zero"."""
-        d = self.kernel.n_features
-        wanted = {row.tobytes() for row in np.asarray(centres, dtype=float).reshape(-1, d)}
-        keep = np.array([row.tobytes() in wanted for row in self.centres], dtype=bool)
+        keep = kept_among(self.centres.reshape(-1, self.kernel.n_features), centres)
         self.set(self.centres[keep], self.weights[keep], self.intercept)
 
     def n_active(self, threshold: float = 1e-5) -> int:
