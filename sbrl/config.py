@@ -533,6 +533,13 @@ def validate(cfg: DictConfig) -> None:
             except ConfigValueError as err:
                 raise ConfigValueError(f"{group}.{err.key}", err.message) from None
     _check_env_kwargs(cfg.get("env"))
+    tasks = OmegaConf.select(cfg, "agent.transfer_tasks")
+    if tasks:  # each single-goal task's env is built with that goal: check them as its goals
+        task_env = OmegaConf.merge(cfg.env, {"kwargs": {"goals": tasks}})
+        try:
+            _check_env_kwargs(task_env)
+        except ConfigValueError as err:
+            raise ConfigValueError("agent.transfer_tasks", err.message) from None
 
 
 def _check_env_kwargs(env_cfg) -> None:
@@ -580,6 +587,10 @@ class ReplayRVMRLConf:
     transfer: str = "latest"      # the snapshot memory: latest | accumulated | none
     replay_as_initial_basis: bool = False
     warm_start: bool = False
+    #: Transfer (fig-5.7): the goals of the single-goal tasks trained first, one agent each, whose
+    #: final RVs and snapshot memories start this run (None: start empty), and their episodes.
+    transfer_tasks: Optional[List[Any]] = None
+    task_episodes: Optional[int] = None
 
     def __post_init__(self) -> None:
         from sbrl.heuristics import BLENDS, FILTERS, TRANSFERS
@@ -598,6 +609,13 @@ class ReplayRVMRLConf:
                  f"must be >= 1 (got {self.search_max_starts})")
         _require(0 < self.blend_c <= 1, "blend_c", f"must be in (0, 1] (got {self.blend_c})")
         _positive(self, "filter_threshold")
+        _require(self.task_episodes is None or self.task_episodes >= 1, "task_episodes",
+                 f"must be >= 1 (got {self.task_episodes})")
+        if self.transfer_tasks is not None:
+            tasks = list(self.transfer_tasks)
+            _require(len(tasks) >= 1 and all(len(list(g)) == 2 for g in tasks), "transfer_tasks",
+                     f"must be a non-empty list of (x, y) goals (got {tasks!r})")
+            _require(self.blend == "union", "transfer_tasks", "needs blend union (the one RVM's RVs are transferred)")
         for key, table in (("filter", FILTERS), ("blend", BLENDS), ("transfer", TRANSFERS),
                            ("blend_discarded", ("fade", "zero"))):
             value = getattr(self, key)

@@ -58,6 +58,7 @@ BAD_INPUT = [
     (["experiment=fig_5_5", "agent.search=newton"], ["agent.search", "'newton'", "rv_sampling"]),
     (["experiment=fig_5_5", "agent.batch=0"], ["agent.batch"]),
     (["experiment=fig_5_5", "+env.kwargs.goals=[[30,0]]"], ["env.kwargs", "(30.0, 0.0)", "workspace"]),
+    (["experiment=fig_5_7", "agent.transfer_tasks=[[30,0]]"], ["agent.transfer_tasks", "(30.0, 0.0)", "workspace"]),
 ]
 
 

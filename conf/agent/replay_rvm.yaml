@@ -22,3 +22,5 @@ blend_discarded: zero    # the one RVM keeps the new fit's RVs ("21 RVs are achi
 transfer: latest         # the snapshot memory: the current RVs' samples, replayed with the next batch
 replay_as_initial_basis: false
 warm_start: false
+transfer_tasks: null     # fig-5.7: goals of the single-goal tasks whose final RVs start the run
+task_episodes: null      # episodes of each such task (null: n_episodes)

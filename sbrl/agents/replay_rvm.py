@@ -246,6 +246,37 @@ class ReplayRVMAgent:
         """The FA the agent acts with (a BlendedRVM, the network, or None)."""
         return self.q
 
+    def start_from(self, q: BlendedRVM, memory: Optional[Transitions]) -> None:
+        """Start learning from transferred relevance vectors (fig-5.7): ``q`` becomes the one
+        RVM and ``memory`` the snapshot memory replayed with the first batch — "we transfer the
+        learned relevance vectors to tackle the changing goal problem" (§5.3). ``q``'s inputs
+        must be this agent's [s, a] (the goal inside s)."""
+        if not isinstance(self.blend, UnionBlend):
+            raise ValueError("start_from needs the one-RVM agent (blend union); a network has no RVs to transfer")
+        if q.n_features != self.state_dim + self.action_dim:
+            raise ValueError(f"the transferred RVs have {q.n_features} inputs, this agent's [s, a] has "
+                             f"{self.state_dim + self.action_dim}")
+        self.q = q
+        if hasattr(self.transfer, "memory"):
+            self.transfer.memory = memory
+
+
+def merge_transferred(agents: List[ReplayRVMAgent]):
+    """The union of several trained agents' RVs and snapshot memories, the start of a transfer
+    run (fig-5.7: "We train for two goals separately … After that, we transfer the learned
+    relevance vectors", §5.3): every agent's bases with their learned weights (the goal inside
+    the state tells the tasks apart, so no basis is shared), the mean of their biases, and
+    their snapshot memories concatenated. Returns ``(BlendedRVM, Transitions or None)``."""
+    models = [a.q for a in agents]
+    if not models or not all(isinstance(m, BlendedRVM) for m in models):
+        raise ValueError("merge_transferred needs one-RVM agents (each with a BlendedRVM)")
+    q = BlendedRVM(models[0].kernel, models[0].n_features)
+    q.set(np.vstack([m.relevance_vectors_ for m in models]), np.concatenate([m.coef_ for m in models]),
+          float(np.mean([m.intercept_ for m in models])))
+    memories = [a.transfer.transitions() for a in agents]
+    memories = [m for m in memories if m is not None]
+    return q, (Transitions.concatenate(memories) if memories else None)
+
 
 def run_episodes(agent: ReplayRVMAgent, n_episodes: int, log: LogFn, progress=None) -> List[Dict[str, float]]:
     """The learning loop: ``n_episodes`` episodes, each logged as ``log(episode, metrics)``

@@ -1,0 +1,224 @@
+"""Octopus arm, goal alternating (4, 2) / (4, −2), from the RVs of two single-goal tasks (Figure 5.7).
+
+Section 5.3: RVM-RL with RV sampling, starting from the relevance vectors of two single-goal tasks.
+
+"We train for two goals separately, one with (4, −2) and the other with (4, 2). After finding
+near-optimal policies from two tasks, an agent learns two curling actions toward the different
+goal directions. After that, we transfer the learned relevance vectors to tackle the changing
+goal problem. In this problem, we added goal position in the state input along with state and
+action." One job (one seed) runs the whole protocol:
+
+1. **the tasks** — for each goal of ``agent.transfer_tasks`` a fig-5.5 agent (one RVM,
+   relevant experience replay, RV sampling, the same parameters: "we used the same parameters
+   that we used for the previous single goal experiment") learns that goal alone for
+   ``agent.task_episodes`` episodes, the goal already in its input (``goal_in_obs``: constant
+   within a task, so its kernel factor is 1 and the task learns exactly as fig-5.5's agent);
+   each task has its own seed (``child_seed(seed, "task<i>")``) and logs its episodes as
+   ``task<i>_<metric>``;
+2. **the transfer** — :func:`sbrl.agents.replay_rvm.merge_transferred`: the union of the
+   tasks' final RVs with their weights, and of their snapshot memories (replayed with the
+   first batch); logged as ``transferred.npz``;
+3. **the alternating run** — the goal switches every episode ((4, 2) first), x = [s, g, a] with
+   the product kernel k_s·k_g·k_a (§5.2.3; one γ_k = 10 on the standardised inputs, so the
+   RBF on the concatenation), ε again 1 → 0.01 over its episodes ("after 20 episodes of
+   oscillation with random exploration (large ε)"); each episode logs the fig-5.5 metrics and
+   its goal (``goal_y``); the final FA is ``target.npz``.
+
+Choices where the text is silent: the tasks and the alternating run have fig-5.5's 200
+episodes each; the goal enters the input standardised like the arm's positions (the env's
+normalisation bounds, x in [−2, 14], y in [−8, 8]: the two goals' kernel factor is
+exp(−10 · (4/16)²) = 0.54, so what the arm learned for one goal carries over to the other);
+the transferred model is the plain union of the two tasks' RVs (no basis is shared: their
+goal columns differ).
+
+C-5.7-transfer ("it quickly discovers good continuous actions and a near-optimal policy that
+reaches the goals quickly") is read as the policy reaching both goals at the end: each run's
+value is the smaller, over the two goals, of the share of its last :data:`WINDOW` episodes
+with that goal that reach it; the mean over runs, against the threshold in CATALOGUE.md
+(the same 0.9 as C-5.5-reaches-goal).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf, open_dict
+from tqdm import tqdm
+
+from experiments.fig_5_5 import build_agent, per_run
+from sbrl.seeding import child_seed
+
+log = logging.getLogger(__name__)
+
+CLAIMS = ("C-5.7-transfer",)
+OSCILLATION = 20  # "after 20 episodes of oscillation with random exploration" (§5.3)
+WINDOW = 10       # the last episodes that make "the policy" (5 per goal)
+TASK_COLORS = ("tab:purple", "tab:brown")
+
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = ""
+PAPER_NOTES_COMMITS = ()
+PAPER_NOTES = ""
+
+
+# ----- the job -------------------------------------------------------------------------
+def task_config(cfg: DictConfig, i: int, goal) -> DictConfig:
+    """The config of task i: fig-5.5's agent on the one goal (in the input), its own seed,
+    ``agent.task_episodes`` episodes and the ε schedule over them."""
+    task = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
+    n = int(cfg.agent.task_episodes or cfg.agent.n_episodes)
+    with open_dict(task):
+        task.seed = child_seed(int(cfg.seed), f"task{i}")
+        task.env.kwargs.goals = [list(map(float, goal))]
+        task.env.kwargs.goal_in_obs = True
+        task.agent.n_episodes = n
+        task.agent.transfer_tasks = None
+        task.exploration.steps = n
+    return task
+
+
+def learn(agent, n: int, log_episode, desc: str):
+    from sbrl.agents.replay_rvm import run_episodes
+
+    with tqdm(total=n, desc=desc, leave=False, disable=None) as bar:
+        return run_episodes(agent, n, log_episode, progress=bar)
+
+
+def run(cfg: DictConfig, run) -> None:
+    """The tasks, the transfer, the alternating run (module docstring); every episode logged."""
+    if not cfg.agent.transfer_tasks:
+        raise ValueError("fig-5.7 needs agent.transfer_tasks (the goals of the single-goal tasks)")
+    tasks = []
+    for i, goal in enumerate(cfg.agent.transfer_tasks, start=1):
+        tcfg = task_config(cfg, i, goal)
+        agent = build_agent(tcfg)
+
+        def log_task(episode, metrics, i=i, agent=agent):
+            metrics = {**metrics, "goal_y": float(agent.env.goal[1])}
+            run.log_metrics(episode, {f"task{i}_{k}": v for k, v in metrics.items()})
+
+        history = learn(agent, int(tcfg.agent.n_episodes), log_task, f"{cfg.figure} task {i} seed={cfg.seed}")
+        run.log_model(f"task{i}_target", agent.q)
+        log.info("task %d, goal %s, seed=%d: last %d episodes reached the goal %d times", i, list(goal), cfg.seed,
+                 min(WINDOW, len(history)), int(sum(h["reached_goal"] for h in history[-WINDOW:])))
+        tasks.append(agent)
+
+    from sbrl.agents.replay_rvm import merge_transferred
+
+    agent = build_agent(cfg)
+    q, memory = merge_transferred(tasks)
+    agent.start_from(q, memory)
+    run.log_model("transferred", q)
+
+    def log_episode(episode, metrics):
+        run.log_metrics(episode, {**metrics, "goal_y": float(agent.env.goal[1])})
+
+    history = learn(agent, int(cfg.agent.n_episodes), log_episode, f"{cfg.figure} alternating seed={cfg.seed}")
+    run.log_model("target", agent.q)
+    log.info("alternating, seed=%d: last %d episodes reached their goal %d times", cfg.seed, min(WINDOW, len(history)),
+             int(sum(h["reached_goal"] for h in history[-WINDOW:])))
+
+
+# ----- the report ----------------------------------------------------------------------
+def per_goal_share(reached: np.ndarray, goal_y: np.ndarray, episodes: slice) -> np.ndarray:
+    """(runs, goals): each run's share of the episodes in ``episodes`` with each goal (by its y,
+    in increasing order) that reach it; NaN where a run has no such episode."""
+    r, g = reached[:, episodes], goal_y[:, episodes]
+    goals = np.unique(goal_y)
+    out = np.full((len(reached), len(goals)), np.nan)
+    for j, y in enumerate(goals):
+        mask = g == y
+        with np.errstate(invalid="ignore"):
+            out[:, j] = np.where(mask.any(axis=1), (r * mask).sum(axis=1) / np.maximum(mask.sum(axis=1), 1), np.nan)
+    return out
+
+
+def report(runs):
+    import matplotlib.pyplot as plt
+
+    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
+
+    n_tasks = 2
+    task_keys = [f"task{i}_{k}" for i in range(1, n_tasks + 1) for k in ("total_reward", "reached_goal", "steps", "n_rv", "goal_y")]
+    keys = ["steps", "total_reward", "reached_goal", "goal_y", "n_rv", "n_rv_actions",
+            "time_action_selection_per_step"] + task_keys
+    history = runs.metric_history(keys)
+    arm = "rv_sampling"
+    reward = per_run(history, arm, "total_reward")
+    reached = per_run(history, arm, "reached_goal")
+    goal_y = per_run(history, arm, "goal_y")
+    n_runs, n_ep = reward.shape
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
+    for i in range(1, n_tasks + 1):
+        v = per_run(history, arm, f"task{i}_total_reward")
+        if v.size:
+            x = np.arange(1, v.shape[1] + 1)
+            goal = per_run(history, arm, f"task{i}_goal_y")
+            name = f"task {i}, goal (4, {goal[0, 0]:g})" if goal.size else f"task {i}"
+            axes[0].plot(x, v.mean(axis=0), color=TASK_COLORS[i - 1], label=f"{name}: mean")
+            axes[0].fill_between(x, v.min(axis=0), v.max(axis=0), color=TASK_COLORS[i - 1], alpha=0.12, linewidth=0)
+    axes[0].set_title("the single-goal tasks (the RVs' source)", fontsize=9)
+    x = np.arange(1, n_ep + 1)
+    axes[1].plot(x, reward.mean(axis=0), color="tab:blue", label="mean over runs")
+    axes[1].fill_between(x, reward.min(axis=0), reward.max(axis=0), color="tab:green", alpha=0.3, linewidth=0,
+                         label="min–max over runs")
+    axes[1].axvline(OSCILLATION, color="grey", linestyle=":", linewidth=1, label=f"episode {OSCILLATION}")
+    axes[1].set_title("alternating goals, from the transferred RVs (the text's figure)", fontsize=9)
+    goals = np.unique(goal_y) if goal_y.size else np.zeros(0)
+    for j, y in enumerate(goals):
+        mask = goal_y[0] == y
+        axes[2].plot(x[mask], reached[:, mask].mean(axis=0), marker=".", linewidth=0.8,
+                     label=f"goal (4, {y:g}): share of runs reaching it")
+    axes[2].set_ylim(-0.05, 1.05)
+    axes[2].set_title("alternating goals: runs reaching the episode's goal", fontsize=9)
+    for ax, ylabel in zip(axes, ("total reward", "total reward", "share of runs")):
+        ax.set_xlabel("episode")
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"fig-5.7: octopus arm, goal alternating (4, 2) / (4, -2) ({runs.profile}, {n_runs} runs)",
+                 fontsize=10)
+    fig.tight_layout()
+    data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
+
+    w = min(WINDOW, n_ep)
+    final = per_goal_share(reached, goal_y, slice(n_ep - w, n_ep))
+    both = np.nanmin(final, axis=1) if final.size else np.zeros(n_runs)
+    after = per_goal_share(reached, goal_y, slice(min(OSCILLATION, n_ep - 1), n_ep))
+    transfer = Evidence(
+        statistic=f"each run's smaller share, over the two goals, of its last {w} episodes with that goal that "
+                  "reach it; mean over runs", samples=(both,), fn=lambda s: s.mean())
+    labels = [f"(4, {y:g})" for y in goals]
+    claims = [Claim(
+        "C-5.7-transfer", "after about 20 episodes of oscillation the policy reaches both goals",
+        f"last {w} episodes: {both.mean():.2f} reach the goal for the worse goal of each run ("
+        + ", ".join(f"{lab} {final[:, j].mean():.2f}" for j, lab in enumerate(labels)) + "); after episode "
+        f"{OSCILLATION}: " + ", ".join(f"{lab} {after[:, j].mean():.2f}" for j, lab in enumerate(labels)),
+        evidence=transfer)]
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS) if PAPER_NOTES else None
+    return Rendered(figure=fig, data=data, claims=claims, notes=task_notes(history, arm, n_tasks, goals, final),
+                    paper_notes=paper_notes)
+
+
+def task_notes(history, arm: str, n_tasks: int, goals, final) -> str:
+    lines = ["## The source tasks and the transfer run", "",
+             "| run part | runs | last-10 steps | reached (last 10) | RVs at the end |", "|---|---|---|---|---|"]
+    for i in range(1, n_tasks + 1):
+        steps = per_run(history, arm, f"task{i}_steps")
+        if not steps.size:
+            continue
+        w = min(WINDOW, steps.shape[1])
+        reach = per_run(history, arm, f"task{i}_reached_goal")[:, -w:].mean()
+        n_rv = per_run(history, arm, f"task{i}_n_rv")
+        rv = f"{n_rv[:, -1].mean():.1f}" if n_rv.size else "–"
+        lines.append(f"| task {i} | {steps.shape[0]} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
+    steps = per_run(history, arm, "steps")
+    n_rv = per_run(history, arm, "n_rv")
+    w = min(WINDOW, steps.shape[1])
+    reach = per_run(history, arm, "reached_goal")[:, -w:].mean()
+    rv = f"{n_rv[:, -1].mean():.1f}" if n_rv.size else "–"
+    lines.append(f"| alternating | {steps.shape[0]} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
+    if final.size:
+        lines += ["", "Per goal, each run's share of its last episodes with that goal that reach it: "
+                  + "; ".join(f"(4, {y:g}): " + ", ".join(f"{v:.1f}" for v in final[:, j]) for j, y in enumerate(goals))]
+    return "\n".join(lines)
