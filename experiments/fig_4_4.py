@@ -17,14 +17,15 @@ from sbrl.agents.common import greedy_evaluation
 
 CLAIMS = ("C-4.4-rvm-fastest",)
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 30 paper runs of 2026-12-15 on fig-4.3's primary-reading agents (commit 3123879)"
+PAPER_NOTES_RUNS = "the 30 paper runs of 2026-12-16 on fig-4.3's primary-reading agents (commit c7b0cee)"
 PAPER_NOTES = """\
-- **RVM-RL's greedy car is not the fastest from x = −0.3**: 191 steps on average against
-  neural fitted Q's 79 (GPTD 745). 7 of 10 RVM-RL agents push left first and then right, as
-  the dissertation describes, and 7 take 77-85 steps, as NN; but two need about 170 steps
-  (an extra swing) and one never reaches the goal within 1000, which sets the mean. On the
-  whole learning curve (fig-4.3) RVM-RL and NN end level; from one start state a few slow
-  agents decide the comparison.
+- **RVM-RL's greedy car is not the fastest from x = −0.3**: 309 steps on average against
+  neural fitted Q's 81 (GPTD 745); none of the 10 RVM-RL agents is faster than NN's mean.
+  8 of 10 push left first and then right, as the dissertation describes; 3 of them take
+  82-84 steps, as NN, 5 need 151-221 (an extra swing), and two never reach the goal within
+  1000 steps, which sets the mean. NN's agents take 78-97 steps in every run. These agents
+  are this machine's re-run of fig-4.3 (its RVM-RL ends at more steps than the earlier
+  machine's, see fig-4.3's notes on determinism); the verdict was the same on both.
 """
 LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
 #: "consistently applies the −1 action … then … +1" (§4.2.1, p. 58), read over seeds: the

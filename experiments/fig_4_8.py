@@ -16,14 +16,14 @@ from experiments import _qmap
 
 CLAIMS = ("C-4.8-few-snapshots",)
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 10 paper runs of 2026-12-15 on fig-4.3's primary-reading RVM-RL agents (commit 3123879)"
+PAPER_NOTES_RUNS = "the 10 paper runs of 2026-12-16 on fig-4.3's primary-reading RVM-RL agents (commit c7b0cee)"
 PAPER_NOTES = """\
-- **Not a dozen snapshots**: the final target FA has 91 RVs on average (35 + 27 + 30 over the
-  three actions, every action in every run), against the dissertation's 12 (3 + 5 + 4).
-  Under the primary reading the accumulated snapshot memory is transferred to every
-  minibatch RVM as initial bases and training data, and the RVM keeps many of them (fig-4.3:
-  46% of the transferred RVs stay); with the latest RVM's RVs only (fig-4.3's
-  `transfer_latest` reading) the FA ends with about 20 RVs, nearer the dissertation's count.
+- **Not a dozen snapshots**: the final target FA has 88 RVs on average (32 + 25 + 30 over the
+  three actions, every action in every run; 69-106 per run), against the dissertation's 12
+  (3 + 5 + 4). Under the primary reading the accumulated snapshot memory is transferred to
+  every minibatch RVM as initial bases and training data, and the RVM keeps many of them;
+  with the latest RVM's RVs only (fig-4.3's `transfer_latest` reading) the FA ends with
+  about 20 RVs, nearer the dissertation's count.
 """
 run = _qmap.run  # the job: Q on a grid from fig-4.3's agent
 ACTION_NAMES = {-1.0: "left (-1)", 0.0: "no action (0)", 1.0: "right (+1)"}

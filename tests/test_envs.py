@@ -26,6 +26,7 @@ def test_every_id_is_registered_with_its_step_limit():
         "sbrl/MountainCar-v0": 1000,
         "sbrl/PoleBalancing-v0": 1000,
         "sbrl/OctopusArm-v0": 1000,
+        "sbrl/ContinuousChain-v0": 50,
     }
     assert set(ALL_IDS) == set(expected)
     for env_id, steps in expected.items():

@@ -9,7 +9,11 @@ id                        class                                   spaces (obs / 
 ``sbrl/MountainCar-v0``   :class:`~sbrl.envs.mountain_car.MountainCarEnv`  Box(2) / Discrete(3)         1000
 ``sbrl/PoleBalancing-v0`` :class:`~sbrl.envs.pole_balancing.PoleBalancingEnv`  Box(4) / Discrete(3)    1000
 ``sbrl/OctopusArm-v0``    :class:`~sbrl.envs.octopus_arm.OctopusArmEnv`    Box(88 or 90) / Box(30)     1000
+``sbrl/ContinuousChain-v0`` :class:`~sbrl.envs.continuous_chain.ContinuousChainEnv`  Box(1) / Box(1)  50
 ========================  ======================================  =====================  =========
+
+``sbrl/ContinuousChain-v0`` is not in the text: Figure 5.2 shows a multimodal Q on a problem
+the dissertation does not describe, and this chain with one real-valued jump is sbrl's.
 
 Conventions shared by every env (each class docstring is that env's full specification):
 
@@ -34,6 +38,7 @@ from __future__ import annotations
 import gymnasium as gym
 
 from sbrl.envs.chain import ChainEnv
+from sbrl.envs.continuous_chain import ContinuousChainEnv
 from sbrl.envs.marble import MarbleEnv
 from sbrl.envs.mountain_car import MountainCarEnv
 from sbrl.envs.octopus_arm import OctopusArmEnv
@@ -43,6 +48,7 @@ from sbrl.envs.two_state import TwoStateEnv
 __all__ = [
     "ENV_IDS",
     "ChainEnv",
+    "ContinuousChainEnv",
     "MarbleEnv",
     "MountainCarEnv",
     "OctopusArmEnv",
@@ -59,6 +65,7 @@ _REGISTRY = {
     "sbrl/MountainCar-v0": ("sbrl.envs.mountain_car:MountainCarEnv", 1000),
     "sbrl/PoleBalancing-v0": ("sbrl.envs.pole_balancing:PoleBalancingEnv", 1000),
     "sbrl/OctopusArm-v0": ("sbrl.envs.octopus_arm:OctopusArmEnv", 1000),
+    "sbrl/ContinuousChain-v0": ("sbrl.envs.continuous_chain:ContinuousChainEnv", 50),
 }
 
 ENV_IDS = tuple(_REGISTRY)
