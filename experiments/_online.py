@@ -212,8 +212,12 @@ def run_online_job(cfg: DictConfig, run) -> None:
             log.info("episode %d/%d: reward %.3f, %d bases, exploration %.3f", e, n_episodes, m["reward"],
                      m["n_rv"], m["exploration"])
     wall = time.perf_counter() - t_start
+    # the episode in which TD diverged and learning stopped (0: it never did; OnlineSARSAAgent)
+    at = getattr(agent, "diverged_at", None)  # (the GPTD agent has no such guard)
+    diverged = 0 if at is None else 1 + at // n_steps
     run.log_metrics(n_episodes, {"time_total": wall, "time_fit": agent.time_fit,
-                                 "ms_per_update": 1e3 * agent.time_fit / max(1, agent.samples)})
+                                 "ms_per_update": 1e3 * agent.time_fit / max(1, agent.samples),
+                                 "diverged_episode": float(diverged)})
     run.log_model("model", agent.model)
     final = {}
     if isinstance(evaluate, TabularEvaluation):
@@ -272,8 +276,10 @@ def final_q_range(runs, key: str) -> Dict[str, Dict[str, float]]:
     :func:`final_rv_geometry` of the arm. A diverged TD fit shows here, where the greedy
     reward alone cannot say why a run fails."""
     out: Dict[str, Dict[str, float]] = {}
+    history = runs.metric_history(["diverged_episode"])  # absent from runs made before the guard
     for arm in runs.arms:
         frame = runs.of_arm(arm)
+        episodes = history[(history.arm == arm) & (history.value > 0)].value
         discount = float(frame["params.agent.discount"].iloc[0])
         bound = 1.0 / (1.0 - discount)
         lo, hi = [], []
@@ -284,7 +290,8 @@ def final_q_range(runs, key: str) -> Dict[str, Dict[str, float]]:
         lo, hi = np.array(lo), np.array(hi)
         outside = (lo < -0.01 * bound) | (hi > 1.01 * bound)
         out[arm] = {"bound": bound, "max_abs": float(np.median(np.maximum(np.abs(lo), np.abs(hi)))),
-                    "outside": float(outside.mean()), "runs": int(len(lo)), "rv": final_rv_geometry(runs, arm)}
+                    "outside": float(outside.mean()), "runs": int(len(lo)), "rv": final_rv_geometry(runs, arm),
+                    "diverged": sorted(int(e) for e in episodes)}
     return out
 
 
@@ -319,12 +326,15 @@ def q_range_rows(qr: Dict[str, Dict[str, float]], label) -> list:
     """Markdown table rows of :func:`final_q_range` and, where present (key ``rv``), of
     :func:`final_rv_geometry` (``label(arm)`` names an arm)."""
     rows = ["| arm | feasible range | median over runs of max abs(final Q) | runs with Q outside it "
-            "| max k(RV, RV) of an output | max abs(weight) |", "|---|---|---|---|---|---|"]
+            "| max k(RV, RV) of an output | max abs(weight) | runs whose TD diverged (episode learning stopped) |",
+            "|---|---|---|---|---|---|---|"]
     for arm, r in qr.items():
         g = r.get("rv")
+        d = r.get("diverged", [])
         rows.append(f"| {label(arm)} | [0, {r['bound']:.0f}] | {r['max_abs']:.3g} | "
                     f"{r['outside']:.0%} of {r['runs']} | "
-                    + (f"{g['k_rv']:.3f} | {g['w_max']:.3g} |" if g else "– | – |"))
+                    + (f"{g['k_rv']:.3f} | {g['w_max']:.3g} |" if g else "– | – |")
+                    + (f" {len(d)} ({', '.join(map(str, d))}) |" if d else " 0 |"))
     return rows
 
 

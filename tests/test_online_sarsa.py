@@ -174,3 +174,30 @@ def test_bad_values_name_their_key(override, key):
     with pytest.raises(app.ConfigError) as err:
         app.compose_job(["experiment=fig_3_2", override])
     assert str(err.value).startswith(key + " ") and "\n" not in str(err.value)
+
+
+def test_a_diverging_td_target_stops_learning_and_is_recorded():
+    """A target beyond DIVERGED_FACTOR x max|r| / (1 - gamma) (or not finite) is TD divergence:
+    the FA is not trained on it or on anything after it, and the sample is recorded."""
+    from experiments._online import build_agent
+    from sbrl.agents.online_sarsa import DIVERGED_FACTOR
+    from sbrl.app import compose_job
+
+    agent = build_agent(compose_job(["experiment=fig_3_3", "profile=smoke"]))
+    calls = []
+    agent.fa.partial_fit = lambda *a, **k: calls.append(a)
+    state = np.array([3.0])
+    agent.update(state, 0, 1e12)  # no reward seen yet: no bound, only finiteness
+    assert len(calls) == 1 and agent.diverged_at is None
+    agent.max_abs_reward, agent.samples = 1.0, 7
+    bound = DIVERGED_FACTOR / (1.0 - agent.discount)
+    agent.update(state, 0, 0.99 * bound)
+    assert len(calls) == 2 and agent.diverged_at is None
+    agent.update(state, 0, -1.01 * bound)
+    assert len(calls) == 2 and agent.diverged_at == 7
+    agent.update(state, 0, 0.5)  # learning has stopped for good
+    assert len(calls) == 2 and agent.diverged_at == 7
+    fresh = build_agent(compose_job(["experiment=fig_3_3", "profile=smoke"]))
+    fresh.fa.partial_fit = lambda *a, **k: calls.append(a)
+    fresh.update(state, 0, float("nan"))
+    assert len(calls) == 2 and fresh.diverged_at == 0

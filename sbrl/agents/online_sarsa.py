@@ -33,6 +33,15 @@ parameter decays once per **episode** (``exploration.advance()`` at the end of
 but the experiments of section 3.3 describe ε decaying "from 1 to 0.01" over the 500
 episodes of a run, which is what the configs set (``steps`` = number of episodes).
 
+**TD divergence.** Online TD with function approximation can diverge (the weights, and with
+them Q and the refreshed targets, grow without bound). No policy's Q can exceed the largest
+return, max|r| / (1 − γ); a target beyond :data:`DIVERGED_FACTOR` times that (or not finite)
+is divergence beyond doubt, long before the RVM's evidence leaves double precision (its
+targets reach 1e78 when it does). From that sample on the agent stops learning: the FA is
+kept as it was, the run goes on acting with it for its remaining episodes (so its reward
+curve has the length of every other run's), and ``diverged_at`` records the sample
+(``run_episode``'s ``diverged`` is 1 from then on).
+
 Episodes are stretches of a non-episodic task: every episode starts from a fresh reset
 (the env's own start distribution) and runs ``n_steps`` steps; the last sample of an
 episode still bootstraps on Q(s_{t+1}, a_{t+1}), because the time limit is not a terminal
@@ -53,6 +62,8 @@ from sbrl.fa._base import single_threaded_blas
 RULES = ("sarsa", "q_learning")
 #: The input layouts of section 3.2.
 LAYOUTS = ("state_action", "per_action")
+#: TD divergence: a target beyond this many times the largest return, max|r| / (1 − γ)
+DIVERGED_FACTOR = 1e6
 
 
 def td_target(reward: float, q_next: np.ndarray, next_action: int, discount: float,
@@ -139,6 +150,8 @@ class OnlineSARSAAgent:
         self.samples = 0
         self.time_fit = 0.0
         self.time_env = 0.0
+        self.max_abs_reward = 0.0  # max |r| seen: the return bound max|r| / (1 − γ)
+        self.diverged_at: Optional[int] = None  # the sample at which TD diverged (module docstring)
 
     # -- inputs --------------------------------------------------------------------------
     @staticmethod
@@ -175,12 +188,25 @@ class OnlineSARSAAgent:
 
         The sample goes in as float64 arrays, the FA's own types, which its input checks
         pass through (a list would cost a scikit-learn ``check_array`` per step)."""
+        if self.diverged_at is not None or self._diverges(target):
+            return  # learning has stopped: TD diverged (module docstring)
         y = np.array([target], dtype=float)
         if self.layout == "per_action":
             self.fa.partial_fit(np.atleast_2d(state), y, output=int(action), refresh_targets=self.refresh_targets)
         else:
             self.fa.partial_fit(self.inputs.pairs(np.atleast_2d(state), [action]), y,
                                 refresh_targets=self.refresh_targets)
+
+    def _diverges(self, target: float) -> bool:
+        """Whether ``target`` shows TD divergence: not finite, or beyond DIVERGED_FACTOR times
+        the largest return max|r| / (1 − γ) (no bound for γ = 1 or before a reward ≠ 0);
+        records the sample in ``diverged_at``."""
+        bound = (DIVERGED_FACTOR * self.max_abs_reward / (1.0 - self.discount)
+                 if self.discount < 1.0 and self.max_abs_reward > 0.0 else np.inf)
+        if np.isfinite(target) and abs(target) <= bound:
+            return False
+        self.diverged_at = self.samples
+        return True
 
     def run_episode(self, n_steps: int) -> Dict[str, float]:
         """One episode of Algorithm 1: ``n_steps`` samples from a fresh reset, each one a
@@ -200,6 +226,7 @@ class OnlineSARSAAgent:
                 obs, r, terminated, _, _ = env.step(a)
                 t1 = clock()
                 s2 = as_state(obs)
+                self.max_abs_reward = max(self.max_abs_reward, abs(float(r)))
                 if terminated:  # none of chapter 3's tasks ends; kept for completeness
                     self.update(s, a, td_target(r, None, None, self.discount, self.rule, terminal=True))
                     s = as_state(env.reset()[0])
@@ -219,7 +246,8 @@ class OnlineSARSAAgent:
         self.time_fit += t_fit
         self.time_env += t_env
         return {"reward": total / n_steps, "return": total, "n_rv": float(count_bases(self.fa)),
-                "exploration": explore, "time_fit": t_fit, "time_env": t_env}
+                "exploration": explore, "time_fit": t_fit, "time_env": t_env,
+                "diverged": float(self.diverged_at is not None)}
 
     def _exploration_value(self) -> float:
         for name in ("epsilon", "temperature"):
