@@ -21,41 +21,47 @@ CLAIMS = ("C-4.3-rvm-fewest-steps", "C-4.3-nn-oscillates", "C-4.3-gptd-stable-sl
 LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
 COLORS = {"rvm": "tab:blue", "nn": "tab:orange", "gptd": "tab:green"}
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 70 paper runs (3 arms × 10 seeds, and the readings' RVM-RL and NN runs) of 2026-12-15"
-PAPER_NOTES_COMMITS = ("727c4a0",)
+PAPER_NOTES_RUNS = ("the 70 paper runs (3 arms × 10 seeds, and the readings' RVM-RL and NN runs) of 2026-12-16 "
+                    "and the primary reading's extra seeds 10-43 of all three arms (102 runs)")
+PAPER_NOTES_COMMITS = ("c7b0cee", "769ffeb", "3340046")
 PAPER_NOTES = """\
-- **The transfer reading decides RVM-RL's curve.** Transferring the accumulated snapshot
-  memory (the primary reading of "X_transfer are the accumulated snapshot samples": 187
-  transitions at the end, 46% of them kept as RVs by each fit) brings RVM-RL to 80.8 steps
-  over the last 10 minibatches, level with neural fitted Q (75.7): the difference,
-  −5 [−15, 5] steps, is inconclusive at 10 seeds (the estimate asks for ~44). With the latest
-  RVM's RVs only (`transfer_latest`, what this project ran before) RVM-RL ends at 255 steps
-  and the claim fails clearly. GPTD stays at 623 steps.
-- **Nobody is stable.** Late in the run (last 50 minibatches) 5 of 10 RVM-RL runs and 7 of
-  10 NN runs have an evaluation above twice their late median (a policy that breaks for some
-  start states and recovers); NN's within-run std (23.2) is RVM-RL's (21.1) within noise, so
-  "NN oscillates while RVM-RL converges stably" is not borne out: inconclusive. The
-  scale-free RMSE filter (`tau_relative`) accepts fits the absolute τ rejects and makes
-  RVM-RL vary far more (late std 117): the claim then fails.
-- **The RMSE filter froze 4 of 10 runs** for at least their last 10 minibatches (77% of the
-  fits accepted); 98% of the fits stop at the dissertation's 100-iteration cap; the mean
-  Bellman target falls from −5.2 to −23.7 as Q grows, which is what an absolute τ meets.
-- **`target_last_rvm` coincides with the primary reading here**: with c = 1 the target FA
-  is the last accepted RVM, so the two readings differ only by rounding (the expansion's
-  compiled sum vs the RVM's prediction); their runs still drift apart (80.3 vs 80.8 steps),
-  a measure of how sensitive one run is to a last-digit change.
+- **RVM-RL does not need the fewest steps.** At the text's 10 seeds RVM-RL ends at 261.6
+  steps (last 10 minibatches) against neural fitted Q's 76.3: −185 [−462, 2] steps,
+  inconclusive because two of the ten RVM-RL runs end far from the goal. On 44 seeds per
+  arm (seeds 10-43 added as a labelled extra arm) it **fails**: RVM-RL 132.2 against NN's
+  73.0, −59 [−124, −12]. Most RVM-RL runs are good — 37 of 44 end under 100 steps, median
+  80.2 — but NN's median is 68.8 and no NN run ends above 500 steps (2 RVM-RL runs do).
+- **Determinism across machines.** These runs were made on another machine than the
+  report committed before (2026-12-15), whose 10 RVM-RL seeds ended at 80.8 steps: the same
+  seed's run agrees bit for bit up to minibatch 7 and then differs (the BLAS kernels of the
+  two CPUs round differently, and a run amplifies a last-digit change). The 10-seed means of
+  RVM-RL are therefore fragile (80.8 there, 261.6 here); the 44-seed verdict is the one to
+  trust.
+- **Nobody is stable.** Late in the run (last 50 minibatches) 8 of 10 NN runs have an
+  evaluation above twice their late median, and so do 3 RVM-RL runs; 4 RVM-RL runs are
+  frozen (every late fit rejected). NN's within-run std (28.6) is within noise of RVM-RL's
+  (21.0): C-4.3-nn-oscillates is inconclusive at 10 seeds and still at 44 (−18 [−43, 2]:
+  on more seeds RVM-RL varies more, 42.5, than NN, 24.8).
+- **GPTD is stable and slower**: 623 steps at 10 seeds (inconclusive on the stability
+  margin), 701 steps and a late std of 5.2 at 44 seeds, where C-4.3-gptd-stable-slower holds
+  (20 [9, 29]). With γ_k = 0.01 the kernel is nearly constant over the normalised inputs; the
+  dictionary keeps 3-4 bases and 29 of 44 runs never reach the goal at the end.
+- **The RMSE filter freezes runs**: it accepted 58% of RVM-RL's fits and 6 of 10 runs rejected
+  every fit of their last 10 minibatches or more; 98% of the fits stop at the text's
+  100-iteration cap; the mean Bellman target falls from −5.2 to −22.9 as Q grows, which is what
+  an absolute τ meets. The scale-free filter (`tau_relative`) never freezes a run, ends at
+  81.6 steps, but varies far more (late std 66.2: C-4.3-nn-oscillates fails under it on 44
+  seeds of the other arms).
+- **Transfer.** With the latest RVM's RVs only (`transfer_latest`) RVM-RL ends at 196 steps
+  with 21 RVs (13-29) and C-4.3-rvm-fewest-steps fails clearly (−120 [−203, −51]); the
+  primary's accumulated snapshot memory gives 88 RVs (69-106), 45% of the transferred RVs
+  staying RVs of the next fit. `target_last_rvm` (c = 1, so the last accepted RVM is the
+  target FA up to rounding) ends at 190.9: the two readings differ only in the last digits,
+  and their runs still drift apart, another measure of how sensitive one run is.
 - **Re-initialising the network every minibatch** (`nn_reinit`) leaves NN far from the goal
-  (687 steps at the end, late std 318): all three claims then hold, but only because NN
-  no longer learns; with 20 SCG iterations per minibatch a fresh network cannot fit the
-  targets, which supports the primary reading (a warm-started network).
-- **GPTD**: with the published γ_k = 0.01 the kernel is nearly constant over the
-  normalised inputs; the dictionary keeps 3-4 bases and the policy reaches the goal from some
-  start states only. It is slower than RVM-RL in 9 of 10 runs; its late std (14.7) is below
-  NN's, but not clearly (the stable-slower claim is inconclusive on that margin).
-- **Sparsity**: the target FA (with c = 1, the last accepted minibatch RVM) ends with 91
-  RVs (76-119) under the primary reading, most of them accumulated snapshot transitions it
-  kept as bases; with the latest RVM's RVs only it keeps about 20. The dissertation's RVM-RL
-  keeps 11.5 on average (Table 4.1).
+  (677 steps at the end, late std 309): all three claims then hold, but only because NN no
+  longer learns; with 20 SCG iterations per minibatch a fresh network cannot fit the targets,
+  which supports the primary reading (a warm-started network).
 """
 END, LATE = 10, 50  # minibatches averaged for "at the end"; window of the late phase
 
