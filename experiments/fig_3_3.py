@@ -43,29 +43,35 @@ ARMS = ("n11", "n21", "n41", "n101")
 PAPER_SIZE = {11: 10, 21: 20, 41: 40, 101: 100}
 COLOR = {11: "C0", 21: "C1", 41: "C2", 101: "C3"}
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 40 paper runs of the primary reading (4 sizes × 10 seeds) of 2026-12-16"
-PAPER_NOTES_COMMITS = ("769ffeb",)
+PAPER_NOTES_RUNS = ("the 40 paper runs of the primary reading and the 40 of chain_kernel_relative "
+                    "(4 sizes × 10 seeds each) of 2026-12-16")
+PAPER_NOTES_COMMITS = ("769ffeb", "3340046", "2782f5b")
 PAPER_NOTES = """\
 - **No divergence under the primary reading.** With the kernel width fixed in states
   (neighbouring states k = 0.41 at every size) the final Q stays near the feasible range
-  (median max |Q| over runs 98–101 against the bound 1/(1 − γ) = 100; the weights' column
-  above stays below 100), no blow-up. The TD divergence the earlier core showed on 101
-  states (max |Q| 4.8e82 in 10 of 10 runs) came with the relative width, whose neighbouring
-  states have nearly collinear columns (k = 0.965).
+  (median max |Q| over runs 98–101 against the bound 1/(1 − γ) = 100), no blow-up.
 - **Small chains learn, the claim's margin is thin.** Late greedy reward relative to the DP
   optimum: 0.96 (11 states), 0.92 (21), 0.97 (41); worst runs 0.87, 0.79, 0.86. The claim's
   statistic, the weakest size's mean, is 0.919 [0.866, 0.960] against "almost optimal" ≥ 0.9:
-  inconclusive at 10 seeds (the estimate asks for ~81). The 21-state chain is the weakest
-  (86% of its late evaluations almost optimal).
+  inconclusive at 10 seeds (the estimate asks for ~81, about 3 h of runs: not run). The
+  21-state chain is the weakest (86% of its late evaluations almost optimal).
 - **101 states do not converge within 500 episodes.** Greedy 0.83 of the optimum (worst run
   0.72), only 36% of the late evaluations almost optimal, the online reward oscillating
   (within-run std 0.38): the text's "it oscillates" holds. Whether because "not all states
   are explored" was not measured (the runs log no visit counts).
-- **The other reading was not run here.** Of `chain_kernel_relative`'s 40 runs 3 finished in
-  this session (the machine's store was rebuilt from scratch and the primary 40 took 57
-  minutes with other work sharing the two cores), so the report shows the primary reading
-  only; `make reproduce-fig-3.3` runs the rest. Under the earlier core that reading failed
-  C-3.3-small-learn on 11 and 41 states and diverged on 101.
+- **Under `chain_kernel_relative` the small chains fail and 101 states diverge.** One γ_k on
+  inputs standardised by each chain's own bounds: the 21-state chain is the primary's own
+  scaling (its 10 runs are the primary's, number for number: 0.92), but 11 states reach only
+  0.70 of the optimum (worst run 0.51, 44% of late evaluations almost optimal; the kernel is
+  nearly tabular there: the largest kernel value between two of its RVs is 0.027) and 41 states 0.86 (worst
+  0.60): C-3.3-small-learn **fails**, 0.699 [0.621, 0.787]. On 101 states the neighbouring
+  columns are nearly collinear (max kernel between two RVs 0.965) and TD diverges in all
+  10 runs, at episodes 16–91 (the agent's divergence guard stops learning when a target
+  exceeds 10^6 × the largest return; before it existed these runs crashed in the RVM's
+  evidence loop at targets of 1e78). C-3.3-large-oscillates "holds" there (0.17 of the
+  optimum) but for another reason than the text's: a diverged fit, not an oscillation around
+  a good policy. The primary reading stays the one argued from the text (a kernel local in
+  states, which "not all states are explored" presumes).
 """
 
 run = run_online_job
