@@ -15,6 +15,7 @@ defaults:
   - agent: null
   - exploration: null
   - evaluation: null
+  - practice: null   # chapter 6's practice stage (conf/practice/), at agent.practice of an fRVM-RL arm
   - arm: null
   - experiment: null
   - reading: primary

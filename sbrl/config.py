@@ -274,6 +274,82 @@ class FittedQConf:
             _require(value in table, key, f"must be one of {sorted(table)} (got {value!r})")
 
 
+#: Practice (sbrl.practice): how its samples are collected, and what the RVMs predict.
+PRACTICE_MODES = ("random", "dynamics")
+PRACTICE_TARGETS = ("next", "change")
+
+
+@dataclass
+class PracticeConf:
+    """The practice stage of Algorithm 3 (§6.2.2; :mod:`sbrl.practice`), the ``practice``
+    group (``practice=random|dynamics_next|dynamics_change``), placed at ``agent.practice``
+    of an fRVM-RL arm. ``mode``: ``random`` (states uniform in the box ``state_low`` …
+    ``state_high``, None: the env's state bounds; a uniformly random action each) or
+    ``dynamics`` (random-action episodes of the env, restarted on termination or after
+    ``episode_steps``, None: the env's registered limit); ``target``: ``next`` (z = s′) or
+    ``change`` (z = s′ − s); ``n_samples``: L; ``gamma``, ``max_iter``, ``tol``: the practice
+    RVM's γ_k, iteration cap and tolerance; ``initial_weights``: the fRVM's w_0, ``practice``
+    (Algorithm 3's w_practice: the mean of the per-dimension predictors) or ``zero``.
+
+    Its errors name the key as ``practice.<key>`` (:func:`validate` adds the ``agent.``)."""
+
+    mode: str = "random"
+    target: str = "change"
+    n_samples: int = 1000
+    state_low: Optional[List[float]] = None
+    state_high: Optional[List[float]] = None
+    episode_steps: Optional[int] = None
+    gamma: float = 1.0
+    max_iter: int = 100
+    tol: float = 1e-5
+    initial_weights: str = "practice"
+
+    def __post_init__(self) -> None:
+        def need(ok: bool, key: str, message: str) -> None:
+            _require(ok, f"practice.{key}", message)
+
+        need(self.mode in PRACTICE_MODES, "mode", f"must be one of {', '.join(PRACTICE_MODES)} (got {self.mode!r})")
+        need(self.target in PRACTICE_TARGETS, "target",
+             f"must be one of {', '.join(PRACTICE_TARGETS)} (got {self.target!r})")
+        need(self.n_samples >= 1, "n_samples", f"(L, the number of practice samples) must be >= 1 (got {self.n_samples})")
+        need(self.gamma > 0, "gamma", f"(the practice RVM's gamma_k) must be > 0 (got {self.gamma})")
+        need(self.max_iter >= 1, "max_iter", f"must be >= 1 (got {self.max_iter})")
+        need(self.tol > 0, "tol", f"must be > 0 (got {self.tol})")
+        need(self.episode_steps is None or self.episode_steps >= 1, "episode_steps",
+             f"must be >= 1 (got {self.episode_steps})")
+        need(self.initial_weights in ("practice", "zero"), "initial_weights",
+             f"must be practice or zero (got {self.initial_weights!r})")
+        need((self.state_low is None) == (self.state_high is None), "state_low",
+             "and state_high must be given together")
+        if self.state_low is not None:
+            need(len(self.state_low) == len(self.state_high), "state_low", "and state_high must have the same length")
+            for lo, hi in zip(self.state_low, self.state_high):
+                need(lo < hi, "state_low", f"must be below state_high in every dimension (got {lo} >= {hi})")
+
+
+@dataclass
+class FRVMRLConf(FittedQConf):
+    """fRVM-RL (Algorithm 3; :mod:`sbrl.agents.frvm_rl`): the fitted-Q agent whose FA is a
+    :class:`sbrl.fa.FixedBasisRVM` on the practised basis (``fa=frvm``), blended as
+    w ← (1 − c) w_t + c w_{t+1} with c = ``blend_c``; no filter and no transfer (Algorithm 3
+    has neither). ``practice``: the ``practice`` group's :class:`PracticeConf`."""
+
+    kind: str = "frvm_rl"
+    filter: str = "accept_all"
+    blend: str = "union"
+    blend_c: float = 0.2
+    transfer: str = "none"
+    practice: Any = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _require(isinstance(self.practice, PracticeConf), "practice",
+                 "is missing: choose practice=random, dynamics_next or dynamics_change")
+        _require(self.blend == "union", "blend", f"must be union for fRVM-RL (got {self.blend!r})")
+        _require(self.transfer == "none", "transfer", f"must be none for fRVM-RL: its basis is fixed (got {self.transfer!r})")
+        _require(not self.warm_start, "warm_start", "must be false for fRVM-RL (a fresh fRVM fits every minibatch)")
+
+
 @dataclass
 class OnlineAgentConf:
     """An online agent (GPTD; chapter 3's online SARSA) run in minibatch-sized chunks."""
@@ -472,6 +548,8 @@ def register_configs() -> None:
     cs.store(group="exploration", name="softmax_schema", node=SoftmaxConf)
     cs.store(group="agent", name="fitted_q_schema", node=FittedQConf)
     cs.store(group="agent", name="online_schema", node=OnlineAgentConf)
+    cs.store(group="agent", name="frvm_rl_schema", node=FRVMRLConf)
+    cs.store(group="practice", name="practice_schema", node=PracticeConf)
     cs.store(group="evaluation", name="evaluation_schema", node=EvaluationConf)
     cs.store(group="agent", name="svr_actor_critic_schema", node=SVRActorCriticConf)
     cs.store(group="agent", name="replay_rvm_schema", node=ReplayRVMRLConf)
