@@ -613,7 +613,8 @@ def validate(cfg: DictConfig) -> None:
     _check_env_kwargs(cfg.get("env"))
     tasks = OmegaConf.select(cfg, "agent.transfer_tasks")
     if tasks:  # each single-goal task's env is built with that goal: check them as its goals
-        task_env = OmegaConf.merge(cfg.env, {"kwargs": {"goals": tasks}})
+        task_env = OmegaConf.create(OmegaConf.to_container(cfg.env, resolve=True))
+        task_env.kwargs = {**(task_env.get("kwargs") or {}), "goals": OmegaConf.to_container(tasks)}
         try:
             _check_env_kwargs(task_env)
         except ConfigValueError as err:

@@ -203,10 +203,23 @@ def job_config(cfg: DictConfig) -> Dict[str, Any]:
     return data
 
 
+#: Options added after paper runs were stored, left out of a job's hash while they hold their
+#: default None ("as before"), so that adding an option does not make every stored run stale.
+OPTIONAL_KEYS = ("agent.transfer_tasks", "agent.task_episodes")
+
+
 def config_hash(cfg: DictConfig) -> str:
-    """A stable hash of everything that determines a job's result (all but ``force``)."""
+    """A stable hash of everything that determines a job's result (all but ``force``, and the
+    :data:`OPTIONAL_KEYS` at None)."""
     data = job_config(cfg)
     data.pop("force", None)
+    for path in OPTIONAL_KEYS:
+        *parents, key = path.split(".")
+        node = data
+        for part in parents:
+            node = node.get(part) if isinstance(node, dict) else None
+        if isinstance(node, dict) and key in node and node[key] is None:
+            del node[key]
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 

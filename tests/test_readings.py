@@ -106,3 +106,17 @@ def test_a_reading_whose_runs_are_incomplete_is_not_rendered(tracking_store, tmp
     assert set(claims.reading) == {PRIMARY}
     readme = (target / "README.md").read_text()
     assert "`guard_loose`: its sweep has not finished (runs per arm: borvm 0 of 2, morvm 0 of 2, orvm 1 of 2)" in readme
+
+
+def test_an_option_at_its_none_default_leaves_the_job_hash_as_before():
+    """tracking.OPTIONAL_KEYS added after runs were stored: at None they are not part of a job's
+    identity (the stored runs stay FINISHED for the sweep), set they are."""
+    from sbrl import tracking
+
+    cfg = app.compose_job(["experiment=fig_5_5", "profile=smoke"])
+    before = OmegaConf.create(tracking.job_config(cfg))  # as a config without the new options
+    for key in ("transfer_tasks", "task_episodes"):
+        del before.agent[key]
+    assert tracking.config_hash(cfg) == tracking.config_hash(before)
+    with_tasks = app.compose_job(["experiment=fig_5_5", "profile=smoke", "agent.transfer_tasks=[[4,2]]"])
+    assert tracking.config_hash(with_tasks) != tracking.config_hash(cfg)
