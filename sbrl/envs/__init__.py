@@ -1,16 +1,16 @@
 """The dissertation's environments as gymnasium environments, registered on import.
 
-========================  ======================================  =====================  =========
-id                        class                                   spaces (obs / action)  max steps
-========================  ======================================  =====================  =========
-``sbrl/TwoState-v0``      :class:`~sbrl.envs.two_state.TwoStateEnv`        Discrete(2) / Discrete(2)     500
-``sbrl/Chain-v0``         :class:`~sbrl.envs.chain.ChainEnv`               Discrete(n) / Discrete(3)     500
-``sbrl/Marble-v0``        :class:`~sbrl.envs.marble.MarbleEnv`             Box(2) / Discrete(3)          500
-``sbrl/MountainCar-v0``   :class:`~sbrl.envs.mountain_car.MountainCarEnv`  Box(2) / Discrete(3)         1000
-``sbrl/PoleBalancing-v0`` :class:`~sbrl.envs.pole_balancing.PoleBalancingEnv`  Box(4) / Discrete(3)    1000
-``sbrl/OctopusArm-v0``    :class:`~sbrl.envs.octopus_arm.OctopusArmEnv`    Box(88 or 90) / Box(30)     1000
-``sbrl/ContinuousChain-v0`` :class:`~sbrl.envs.continuous_chain.ContinuousChainEnv`  Box(1) / Box(1)  50
-========================  ======================================  =====================  =========
+===========================  =======================================================  =========================  =========
+id                           class                                                    spaces (obs / action)      max steps
+===========================  =======================================================  =========================  =========
+``sbrl/TwoState-v0``         :class:`~sbrl.envs.two_state.TwoStateEnv`                Discrete(2) / Discrete(2)  500
+``sbrl/Chain-v0``            :class:`~sbrl.envs.chain.ChainEnv`                       Discrete(n) / Discrete(3)  500
+``sbrl/Marble-v0``           :class:`~sbrl.envs.marble.MarbleEnv`                     Box(2) / Discrete(3)       500
+``sbrl/MountainCar-v0``      :class:`~sbrl.envs.mountain_car.MountainCarEnv`          Box(2) / Discrete(3)       1000
+``sbrl/PoleBalancing-v0``    :class:`~sbrl.envs.pole_balancing.PoleBalancingEnv`      Box(4) / Discrete(3)       1000
+``sbrl/OctopusArm-v0``       :class:`~sbrl.envs.octopus_arm.OctopusArmEnv`            Box(88 or 90) / Box(30)    1000
+``sbrl/ContinuousChain-v0``  :class:`~sbrl.envs.continuous_chain.ContinuousChainEnv`  Box(1) / Box(1)            50
+===========================  =======================================================  =========================  =========
 
 ``sbrl/ContinuousChain-v0`` is not in the text: Figure 5.2 shows a multimodal Q on a problem
 the dissertation does not describe, and this chain with one real-valued jump is sbrl's.
