@@ -57,9 +57,28 @@ WINDOW = 10       # the last episodes that make "the policy" (5 per goal)
 TASK_COLORS = ("tab:purple", "tab:brown")
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = ""
-PAPER_NOTES_COMMITS = ()
-PAPER_NOTES = ""
+PAPER_NOTES_RUNS = "the 20 paper runs (two single-goal tasks and the alternating run each) of 2026-12-16/17"
+PAPER_NOTES_COMMITS = ("e54e753",)
+PAPER_NOTES = """\
+- **The transfer has nothing to transfer for (4, −2).** The text starts from "near-optimal
+  policies from two tasks"; ours are not. Task 1 (goal (4, 2), fig-5.5's agent) reached its
+  goal in 61 of its 4000 episodes, in 5 of 20 runs (7% of the last 10 episodes); task 2 (goal
+  (4, −2)) **never**, in any episode of any run, and ended with 100 RVs whose actions never
+  curled the arm down to it.
+- **The alternating run reaches (4, 2) only, where task 1 had.** 226 successful episodes, all
+  with the goal (4, 2), in 4 runs (2 of them in every one of their last 5 (4, 2) episodes);
+  none with (4, −2). C-5.7-transfer fails: 0 [0, 0] against 0.9 on each run's worse goal.
+- **Why (4, −2) is harder here.** Not an unreachable goal: holding a full ventral contraction
+  touches (4, −2) after 157 steps. But exploration cannot find it: 30 episodes of uniformly
+  random activations (ε = 1) touch neither goal (the arm's lowest node stays above y = −0.6),
+  and of 40 random activation vectors each held for a whole episode 4 reach (4, 2) and none
+  (4, −2) (a pilot outside these runs, seed 0 start). RV sampling (eq. 5.2) only revisits
+  the actions already stored, so a task whose goal no early action touches has no success to
+  build on, as in fig-5.5.
+- The goal kernel (the primary reading: the goal standardised like the arm's positions, the
+  two goals' factor 0.54) cannot change this verdict: the (4, −2) task has no policy to carry
+  over. The other reading (the goals' own range) was not run.
+"""
 
 
 # ----- the job -------------------------------------------------------------------------
