@@ -269,12 +269,19 @@ def report(runs):
                  f"band;\ndashed: interquartile mean over runs (steps capped at {runs.param('evaluation.max_steps')})",
                  fontsize=10)
     ax.legend(fontsize=8, ncol=2)
+    data, notes = finish(fig, ax_rv, runs, history, curves)
+    return Rendered(figure=fig, data=data, claims=claims(runs, curves), notes=notes)
+
+
+def finish(fig, ax_rv, runs, history, curves):
+    """What fig-6.3's and fig-6.4's reports share after their curves: the bases panel, the
+    layout, the data frame and the notes on the runs. Returns ``(data, notes)``."""
     plot_bases(ax_rv, history)
     fig.tight_layout()
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
     notes = "\n".join(["## These runs", "", practice_summary(runs), divergence_note(runs, history),
                        protocol_line(runs, curves)])
-    return Rendered(figure=fig, data=data, claims=claims(runs, curves), notes=notes)
+    return data, notes
 
 
 def protocol_line(runs, curves) -> str:

@@ -21,8 +21,7 @@ Claims (thresholds in CATALOGUE.md; "the optimum" is C-4.6-rvm-balances's level,
 from __future__ import annotations
 
 from experiments.fig_4_6 import near_one, per_run_level
-from experiments.fig_6_3 import (HISTORY_KEYS, divergence_note, first_reach, minibatch_xlabel, plot_bases,
-                                 plot_curves, practice_summary, protocol_line)
+from experiments.fig_6_3 import HISTORY_KEYS, finish, first_reach, minibatch_xlabel, plot_curves
 from experiments.fig_6_3 import run  # noqa: F401  (the job: practice + fRVM-RL, or chapter 4's)
 
 CLAIMS = ("C-6.4-faster", "C-6.4-baselines-fail")
@@ -46,11 +45,7 @@ def report(runs):
     ax.set_title(f"fig-6.4: pole balancing with practice ({runs.profile}, {len(runs)} runs): mean with 95% bootstrap "
                  f"band;\ndashed: interquartile mean over runs; dotted: the level read as the optimum", fontsize=10)
     ax.legend(fontsize=8, ncol=2)
-    plot_bases(ax_rv, history)
-    fig.tight_layout()
-    data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
-    notes = "\n".join(["## These runs", "", practice_summary(runs), divergence_note(runs, history),
-                       protocol_line(runs, curves)])
+    data, notes = finish(fig, ax_rv, runs, history, curves)
     return Rendered(figure=fig, data=data, claims=claims(curves), notes=notes)
 
 
