@@ -203,13 +203,14 @@ def practice_summary(runs, arm: str = "frvm") -> str:
     return "\n".join(rows)
 
 
-HISTORY_KEYS = ["n_rv", "n_active_rv", "accepted", "train_rmse"] + FIT_KEYS
+HISTORY_KEYS = ["n_rv", "n_active_rv", "accepted", "train_rmse", "diverged"] + FIT_KEYS
 
 
 def divergence_note(runs, history, arm: str = "frvm") -> str:
     """A line on the fits of ``arm``: the runs whose training RMSE on its Bellman targets ever
     exceeded 1/(1 − γ), the largest |Q| with rewards in [−1, 1] (so the targets, and Q, had
-    left every possible value), and the first minibatch it did so in each."""
+    left every possible value), and the first minibatch it did so in each; and the runs whose
+    targets passed the agent's divergence bound (learning stopped, :mod:`sbrl.agents.fitted_q`)."""
     from sbrl.report import curves_by_arm
 
     rmse = curves_by_arm(history, "train_rmse").get(arm)
@@ -219,10 +220,17 @@ def divergence_note(runs, history, arm: str = "frvm") -> str:
     steps, values = rmse
     first = [int(steps[np.flatnonzero(row > bound)[0]]) if (row > bound).any() else None for row in values]
     hit = [f for f in first if f is not None]
+    stopped = curves_by_arm(history, "diverged").get(arm)
+    stop_at = []
+    if stopped is not None:
+        stop_at = [int(stopped[0][np.flatnonzero(row > 0)[0]]) for row in stopped[1] if (row > 0).any()]
     return (f"- {LABELS.get(arm, arm)}'s fits: training RMSE on the Bellman targets above 1/(1 − γ) = {bound:g} (no Q "
             f"with rewards in [−1, 1] is that large: the Q values diverged) in {len(hit)} of {len(first)} runs"
             + (f", first at minibatch {', '.join(map(str, hit))}" if hit else "")
-            + f"; median RMSE at the first minibatch {np.median(values[:, 0]):.3g}, at the last {np.median(values[:, -1]):.3g}.")
+            + f"; median RMSE at the first minibatch {np.nanmedian(values[:, 0]):.3g}, at the last "
+            f"{np.nanmedian(values[:, -1]):.3g} (learning stopped: NaN)"
+            + (f"; targets beyond the divergence bound (10⁶ × max|r|/(1 − γ)): learning stopped at minibatch "
+               f"{', '.join(map(str, stop_at))} in {len(stop_at)} runs" if stop_at else "") + ".")
 
 
 def plot_curves(ax, curves, arms=ARMS) -> None:

@@ -216,3 +216,32 @@ def test_the_run_records_the_filter_and_the_transfer():
     logged = _logged_run(agent, 2)
     assert logged[2]["accept_rate"] == 0.0 and logged[2]["last_accepted"] == 0.0
     assert "transferred" not in logged[2]
+
+
+def test_diverging_bellman_targets_stop_learning_and_are_recorded(monkeypatch):
+    """A minibatch whose targets pass DIVERGED_FACTOR x max|r| / (1 - gamma) (or are not
+    finite) stops learning: no fit from then on, the target FA unchanged, the minibatch
+    recorded; a run that never passes the bound is unaffected."""
+    from sbrl.agents.common import DIVERGED_FACTOR
+
+    logged = _logged_run(_agent(), 2)
+    assert [logged[m]["diverged"] for m in (1, 2)] == [0.0, 0.0] and logged[2]["diverged_minibatch"] == 0.0
+
+    agent = _agent()
+    agent.train(agent.collect())  # one ordinary minibatch: |r| = 1 in mountain car
+    target = agent.target
+    weights = target.weights.copy()
+    bound = DIVERGED_FACTOR * 1.0 / (1.0 - agent.gamma)
+    monkeypatch.setattr(agent, "bellman_targets", lambda batch: np.full(len(batch), 1.01 * bound))
+    fits = []
+    monkeypatch.setattr(RVM, "fit", lambda self, *a, **k: fits.append(1))
+    metrics = agent.train(agent.collect())
+    assert metrics["diverged"] == 1.0 and metrics["accepted"] == 0.0 and np.isnan(metrics["train_rmse"])
+    assert agent.diverged_at == 2 and fits == []
+    assert agent.target is target and np.array_equal(agent.target.weights, weights)
+    monkeypatch.setattr(agent, "bellman_targets", lambda batch: np.zeros(len(batch)))  # sane again: still stopped
+    assert agent.train(agent.collect())["diverged"] == 1.0 and fits == [] and agent.diverged_at == 2
+
+    fresh = _agent()
+    monkeypatch.setattr(fresh, "bellman_targets", lambda batch: np.full(len(batch), np.nan))
+    assert fresh.train(fresh.collect())["diverged"] == 1.0 and fresh.diverged_at == 1

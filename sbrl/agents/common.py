@@ -19,6 +19,21 @@ import numpy as np
 
 import sbrl.envs  # noqa: F401  (registers the sbrl/ ids)
 
+#: TD divergence: a Bellman target beyond this many times the largest return max|r| / (1 − γ)
+#: (no policy's Q can exceed that return) is divergence beyond doubt (:func:`diverges`).
+DIVERGED_FACTOR = 1e6
+
+
+def diverges(targets, max_abs_reward: float, discount: float) -> bool:
+    """Whether Bellman ``targets`` show TD divergence: any not finite, or beyond
+    :data:`DIVERGED_FACTOR` × max|r| / (1 − γ) (no bound for γ = 1 or before a reward ≠ 0)."""
+    targets = np.asarray(targets, dtype=float)
+    if not np.all(np.isfinite(targets)):
+        return True
+    if discount >= 1.0 or max_abs_reward <= 0.0:
+        return False
+    return bool(np.max(np.abs(targets), initial=0.0) > DIVERGED_FACTOR * max_abs_reward / (1.0 - discount))
+
 
 def make_env(env_cfg) -> gym.Env:
     """The environment of a config's ``env`` group (without gymnasium's passive checker)."""

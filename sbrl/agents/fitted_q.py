@@ -17,6 +17,14 @@ One minibatch, top to bottom (Figure 4.1):
 5. if accepted, **blend** it into the target FA and **store** its RVs for transfer;
 6. decay ε (× c_ε, down to a floor) and run the greedy evaluation episodes.
 
+**TD divergence.** Fitted Q with function approximation can diverge (Q, and with it the
+Bellman targets, grow without bound). As in the online agent (:mod:`sbrl.agents.online_sarsa`),
+a minibatch whose targets are not finite or exceed ``DIVERGED_FACTOR`` × max|r| / (1 − γ)
+(:func:`sbrl.agents.common.diverges`) stops learning: from then on no FA is trained, the
+target FA stays as it was, the run goes on collecting and evaluating with it (its curve
+has the length of every other run's), ``diverged_at`` records the minibatch, and the
+logged ``diverged`` is 1 (``train_rmse`` and ``target_mean`` NaN) from it on.
+
 The env is stepped unwrapped (no gymnasium wrappers in the inner loop); each minibatch
 starts from a fresh reset, so the minibatch boundary is the only truncation.
 """
@@ -33,7 +41,7 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
-from sbrl.agents.common import StateActionInputs, Transitions, as_state, greedy_evaluation, make_env
+from sbrl.agents.common import StateActionInputs, Transitions, as_state, diverges, greedy_evaluation, make_env
 from sbrl.policies import EpsilonGreedy
 
 log = logging.getLogger(__name__)
@@ -90,6 +98,9 @@ class FittedQAgent:
         self._x_buffer = self.inputs.all_actions(np.zeros(len(self.inputs.bounds[0]) - 1))
         self.last_model = None
         self.last_accepted = None  # the last minibatch model the filter accepted
+        self.max_abs_reward = 0.0  # max |r| collected: the return bound max|r| / (1 − γ)
+        self.minibatches = 0
+        self.diverged_at: Optional[int] = None  # the minibatch at which the targets diverged
 
     # ----- Q of the target FA ----------------------------------------------------------
     def q_values(self, states: np.ndarray) -> np.ndarray:
@@ -149,10 +160,19 @@ class FittedQAgent:
     def train(self, batch: Transitions) -> Dict[str, float]:
         """Steps 2–5 of Algorithm 2 on one collected batch; returns its summary metrics."""
         t0 = time.perf_counter()
+        self.minibatches += 1
+        self.max_abs_reward = max(self.max_abs_reward, float(np.max(np.abs(batch.rewards), initial=0.0)))
         X, y = self.inputs.pairs(batch.states, batch.actions), self.bellman_targets(batch)
         stored = self.transfer.transitions()
         if stored is not None:
             X0, y0 = self.inputs.pairs(stored.states, stored.actions), self.bellman_targets(stored)
+        if self.diverged_at is None and diverges(y if stored is None else np.concatenate([y, y0]),
+                                                 self.max_abs_reward, self.gamma):
+            self.diverged_at = self.minibatches
+        if self.diverged_at is not None:  # learning has stopped (module docstring)
+            self.timers.targets += time.perf_counter() - t0
+            return {"train_rmse": float("nan"), "accepted": 0.0, "epsilon": self.exploration.epsilon,
+                    "fit_seconds": 0.0, "target_mean": float("nan"), "diverged": 1.0}
         t1 = time.perf_counter()
         model = self.fa if self.warm_start else clone(self.fa)
         # The chapter configs cap each RVM fit at the dissertation's 100 iterations: a fit the
@@ -178,7 +198,7 @@ class FittedQAgent:
         self.timers.targets += t1 - t0
         self.timers.fit += t2 - t1
         metrics = {"train_rmse": rmse, "accepted": float(accepted), "epsilon": self.exploration.epsilon,
-                   "fit_seconds": t2 - t1, "target_mean": float(np.mean(y))}
+                   "fit_seconds": t2 - t1, "target_mean": float(np.mean(y)), "diverged": 0.0}
         if hasattr(model, "relevance_vectors_"):
             metrics["new_rv"] = float(len(model.relevance_vectors_))
         if hasattr(model, "converged_"):
@@ -230,7 +250,8 @@ def run_fitted_q(agent: FittedQAgent, n_minibatches: int, start_states: np.ndarr
     # the filter's record: the share of minibatches whose fit it accepted, and the last one
     # it accepted (0: none) — after it every fit was rejected and the policy stayed frozen
     last = max((i + 1 for i, ok in enumerate(accepted) if ok), default=0)
-    summary = {"accept_rate": float(np.mean(accepted)) if accepted else 0.0, "last_accepted": float(last)}
+    summary = {"accept_rate": float(np.mean(accepted)) if accepted else 0.0, "last_accepted": float(last),
+               "diverged_minibatch": float(agent.diverged_at or 0)}  # 0: never diverged
     log_metrics(n_minibatches, {**agent.timers.as_metrics(), **summary})
 
 

@@ -55,15 +55,13 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from sbrl.agents.common import StateActionInputs, as_state, make_env, state_bounds
+from sbrl.agents.common import DIVERGED_FACTOR, StateActionInputs, as_state, diverges, make_env, state_bounds  # noqa: F401  (DIVERGED_FACTOR: re-exported)
 from sbrl.fa._base import single_threaded_blas
 
 #: The TD-target rules: SARSA (Algorithm 1) and Q-learning (the one-line variant).
 RULES = ("sarsa", "q_learning")
 #: The input layouts of section 3.2.
 LAYOUTS = ("state_action", "per_action")
-#: TD divergence: a target beyond this many times the largest return, max|r| / (1 − γ)
-DIVERGED_FACTOR = 1e6
 
 
 def td_target(reward: float, q_next: np.ndarray, next_action: int, discount: float,
@@ -201,9 +199,7 @@ class OnlineSARSAAgent:
         """Whether ``target`` shows TD divergence: not finite, or beyond DIVERGED_FACTOR times
         the largest return max|r| / (1 − γ) (no bound for γ = 1 or before a reward ≠ 0);
         records the sample in ``diverged_at``."""
-        bound = (DIVERGED_FACTOR * self.max_abs_reward / (1.0 - self.discount)
-                 if self.discount < 1.0 and self.max_abs_reward > 0.0 else np.inf)
-        if np.isfinite(target) and abs(target) <= bound:
+        if not diverges([target], self.max_abs_reward, self.discount):
             return False
         self.diverged_at = self.samples
         return True
