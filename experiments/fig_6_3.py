@@ -27,6 +27,7 @@ Claims (thresholds in CATALOGUE.md):
 from __future__ import annotations
 
 import logging
+import warnings
 
 import numpy as np
 from hydra.utils import instantiate
@@ -224,11 +225,14 @@ def divergence_note(runs, history, arm: str = "frvm") -> str:
     stop_at = []
     if stopped is not None:
         stop_at = [int(stopped[0][np.flatnonzero(row > 0)[0]]) for row in stopped[1] if (row > 0).any()]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a column of stopped runs only: NaN
+        first_rmse, last_rmse = np.nanmedian(values[:, 0]), np.nanmedian(values[:, -1])
     return (f"- {LABELS.get(arm, arm)}'s fits: training RMSE on the Bellman targets above 1/(1 − γ) = {bound:g} (no Q "
             f"with rewards in [−1, 1] is that large: the Q values diverged) in {len(hit)} of {len(first)} runs"
             + (f", first at minibatch {', '.join(map(str, hit))}" if hit else "")
-            + f"; median RMSE at the first minibatch {np.nanmedian(values[:, 0]):.3g}, at the last "
-            f"{np.nanmedian(values[:, -1]):.3g} (learning stopped: NaN)"
+            + f"; median RMSE at the first minibatch {first_rmse:.3g}, at the last {last_rmse:.3g} (over the runs still "
+            f"learning; NaN: none)"
             + (f"; targets beyond the divergence bound (10⁶ × max|r|/(1 − γ)): learning stopped at minibatch "
                f"{', '.join(map(str, stop_at))} in {len(stop_at)} runs" if stop_at else "") + ".")
 

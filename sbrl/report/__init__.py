@@ -534,7 +534,10 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     parts, extra, incomplete = [], [], []
     primary_seeds = every.under(PRIMARY).seeds_below(n_text).frame.groupby("arm")["seed"].nunique()
     if n_text is not None:
-        short = {arm: f"{primary_seeds.get(arm, 0)} of {n_text}" for arm in sweep_arms(spec)
+        # an experiment whose arm names carry a swept value (fig-6.5: ``random_g0.1``) lists
+        # its arms itself (``sweep_arms(spec, profile)``)
+        arms = module.sweep_arms(spec, profile) if hasattr(module, "sweep_arms") else sweep_arms(spec)
+        short = {arm: f"{primary_seeds.get(arm, 0)} of {n_text}" for arm in arms
                  if primary_seeds.get(arm, 0) < int(n_text)}
         if short and not allow_incomplete:
             raise IncompleteRuns(figure, profile, tracking.tracking_uri(), short)

@@ -74,6 +74,9 @@ class Evidence:
     statistic: str
     samples: Tuple[np.ndarray, ...]
     fn: Callable[..., float]
+    #: bootstrap resamples of the interval (None: :data:`N_RESAMPLES`); fewer for a statistic
+    #: that refits models on every resample (table-6.1's classifiers)
+    n_resamples: Optional[int] = None
 
     def __post_init__(self) -> None:
         self.samples = tuple(np.atleast_1d(np.asarray(s, dtype=float)) for s in self.samples)
@@ -131,7 +134,7 @@ def interval(evidence: Evidence, level: float = LEVEL, n_resamples: int = N_RESA
 def decide(evidence: Evidence, threshold: Threshold, level: float = LEVEL, seed: int = 0) -> Decision:
     """The three-way verdict of ``evidence`` against ``threshold`` (module docstring)."""
     value = evidence.value()
-    low, high = interval(evidence, level=level, seed=seed)
+    low, high = interval(evidence, level=level, n_resamples=evidence.n_resamples or N_RESAMPLES, seed=seed)
     if threshold.met(low) and threshold.met(high):
         return Decision(value, low, high, "holds")
     if not threshold.met(low) and not threshold.met(high):

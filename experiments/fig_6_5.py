@@ -1,0 +1,228 @@
+"""The kernel width γ_k and three practice options on pole balancing (Figure 6.5, section 6.4.1).
+
+For each practice option — (a) random sampling of the state box, (b) dynamic sampling with
+next-state targets, (c) dynamic sampling with state-change targets (:mod:`sbrl.practice`;
+``conf/arm/fig_6_5/``) — and each γ_k of the sweep (``fa.gamma``, the same width for practice
+and for fRVM-RL: "The RBF kernel parameter γ_k is not changed ... to accommodate the achieved
+knowledge", §6.3.1), 10 runs of practice + fRVM-RL as fig-6.4's arm. The job is fig-6.3's
+(:func:`experiments.fig_6_3.run`); the arm's name carries γ_k (``random_g0.1``), so every
+(option, γ_k) is one arm of the report. Per run:
+
+- **bases after practice**: ``practice_n_basis``, the union of the per-dimension RVs;
+- **active bases after RL**: ``final_n_active_rv``, the bases whose fRVM-RL weight has
+  |w| > 1e-5 at the end ("counting the weights greater than 1.0 × 10⁻⁵ in magnitude");
+- **area under the reward curve**: the sum over the minibatches 1..n of the greedy
+  evaluation's average reward per step (each in [0, 1], so the area lies in [0, n]; the text's
+  "mean of the area under the mean reward curve" is its mean over runs).
+
+Claims (thresholds in CATALOGUE.md), on the means over runs of each (option, γ_k):
+
+- C-6.5-more-rvs: for each option, Spearman's rank correlation between γ_k and the mean
+  bases after practice; the smallest of the three.
+- C-6.5-fewer-active: for each dynamics option, Spearman's rank correlation between γ_k and
+  the mean active bases after RL; the larger (the weaker fall) of the two.
+- C-6.5-random-more: two conditions, the smaller margin: at every γ_k random sampling's mean
+  basis exceeds both dynamics options' (the smallest difference, in bases); and random
+  sampling's active share (mean active / mean basis, over its γ_k values) is at least
+  :data:`NEARLY_ALL` ("the active RVs are spread over almost all of the basis").
+"""
+
+from __future__ import annotations
+
+from typing import Dict, List, Tuple
+
+import numpy as np
+
+from experiments.fig_6_3 import run  # noqa: F401  (the job: practice + fRVM-RL)
+
+CLAIMS = ("C-6.5-more-rvs", "C-6.5-fewer-active", "C-6.5-random-more")
+OPTIONS = ("random", "dynamics_next", "dynamics_change")
+LABELS = {"random": "(a) random sampling", "dynamics_next": "(b) dynamics, next state",
+          "dynamics_change": "(c) dynamics, state change"}
+NEARLY_ALL = 0.9  # "almost all of the basis": an active share of at least 90%
+
+
+def arm_name(option: str, gamma: float) -> str:
+    """The arm of one (practice option, γ_k): ``conf/arm/fig_6_5/<option>.yaml``'s
+    ``<option>_g${fa.gamma}`` (γ_k as its float text)."""
+    return f"{option}_g{float(gamma)}"
+
+
+def parse_arm(arm: str) -> Tuple[str, float]:
+    option, _, gamma = arm.rpartition("_g")
+    return option, float(gamma)
+
+
+def sweep_arms(spec: dict, profile: str) -> List[str]:
+    """The arms the sweep runs at ``profile``: every option × every γ_k of the scale's grid."""
+    arms = [a.strip().rsplit("/", 1)[-1] for a in str(spec["hydra"]["sweeper"]["params"]["arm"]).split(",")]
+    gammas = [float(g) for g in str(spec["scales"][profile]["gammas"]).split(",")]
+    return [arm_name(a, g) for a in arms for g in gammas]
+
+
+def per_run(runs, history) -> Dict[Tuple[str, float], Dict[str, np.ndarray]]:
+    """(option, γ_k) → per-run arrays: ``basis``, ``active``, ``area`` (runs in seed order)."""
+    from sbrl.report import curves_by_arm
+
+    curves = curves_by_arm(history, "mean_reward")
+    out = {}
+    for arm in runs.arms:
+        frame = runs.of_arm(arm).sort_values("seed")
+        steps, values = curves[arm]
+        out[parse_arm(arm)] = {
+            "basis": frame["metrics.practice_n_basis"].to_numpy(float),
+            "active": frame["metrics.final_n_active_rv"].to_numpy(float),
+            "area": values[:, steps >= 1].sum(axis=1),
+        }
+    return out
+
+
+def _spearman(gammas, means) -> float:
+    from scipy.stats import spearmanr
+
+    if len(gammas) < 2 or np.ptp(means) == 0:
+        return 0.0  # one point, or flat: no trend
+    return float(spearmanr(gammas, means).statistic)
+
+
+def report(runs):
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from sbrl.report import Rendered
+
+    history = runs.metric_history(["mean_reward", "diverged"])
+    values = per_run(runs, history)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), sharey=False)
+    rows = []
+    for ax, option in zip(axes, OPTIONS):
+        gammas = sorted(g for o, g in values if o == option)
+        if not gammas:
+            ax.set_title(f"{LABELS[option]}: no runs", fontsize=10)
+            continue
+        mean = {k: np.array([values[(option, g)][k].mean() for g in gammas]) for k in ("basis", "active", "area")}
+        ax.plot(gammas, mean["area"], "o-", color="tab:blue", label="area under the reward curve")
+        ax.set_xscale("log")
+        ax.set_xlabel("γ_k")
+        ax.set_ylabel("mean area under the reward curve", color="tab:blue")
+        ax.set_ylim(bottom=0)
+        twin = ax.twinx()
+        twin.plot(gammas, mean["basis"], "-.", marker="s", color="tab:green", label="bases after practice")
+        twin.plot(gammas, mean["active"], "--", marker="^", color="tab:red", label="active bases after RL (|w| > 1e-5)")
+        twin.set_ylabel("number of bases")
+        twin.set_ylim(bottom=0)
+        ax.set_title(LABELS[option], fontsize=10)
+        lines = ax.get_legend_handles_labels()[0] + twin.get_legend_handles_labels()[0]
+        ax.legend(lines, [h.get_label() for h in lines], fontsize=7, loc="upper left")
+        for g in gammas:
+            v = values[(option, g)]
+            rows += [{"option": option, "gamma_k": g, "seed": i, "basis": b, "active": a, "area": s}
+                     for i, (b, a, s) in enumerate(zip(v["basis"], v["active"], v["area"]))]
+    fig.suptitle(f"fig-6.5: γ_k and the practice options, pole balancing ({runs.profile}, {len(runs)} runs); "
+                 f"means over runs", fontsize=10)
+    fig.tight_layout()
+    data = pd.DataFrame(rows)
+    return Rendered(figure=fig, data=data, claims=claims(values), notes=notes(runs, history, data))
+
+
+def notes(runs, history, data) -> str:
+    from sbrl.report import curves_by_arm
+
+    lines = ["## These runs", "",
+             f"- Practice: {runs.param('agent.practice.n_samples')} samples per run for every option, at most "
+             f"{runs.param('agent.practice.max_iter')} RVM iterations; fRVM-RL: "
+             f"{runs.param('agent.n_minibatches')} minibatches of {runs.param('agent.samples_per_minibatch')} samples, "
+             f"c = {runs.param('agent.blend_c')}, discount {runs.param('agent.discount')}; the area is the sum over the "
+             f"minibatches of the greedy average reward per step (at most {runs.param('agent.n_minibatches')}).",
+             "", "| option | γ_k | runs | bases after practice | active after RL | area (mean ± sd) | fRVM-RL stopped "
+             "(targets diverged) |", "|:--|--:|--:|--:|--:|--:|--:|"]
+    stopped = curves_by_arm(history, "diverged")
+    for (option, g), frame in data.groupby(["option", "gamma_k"], sort=True):
+        arm = arm_name(option, g)
+        n_stop = int((stopped[arm][1] > 0).any(axis=1).sum()) if arm in stopped else 0
+        lines.append(f"| {LABELS[option]} | {g:g} | {len(frame)} | {frame.basis.mean():.1f} | {frame.active.mean():.1f} | "
+                     f"{frame.area.mean():.2f} ± {frame.area.std(ddof=1) if len(frame) > 1 else 0:.2f} | "
+                     f"{n_stop} of {len(frame)} |")
+    return "\n".join(lines)
+
+
+def claims(values) -> list:
+    from sbrl.report import Claim, Evidence
+    from sbrl.report.verdicts import margins
+
+    def grid(option):
+        return sorted(g for o, g in values if o == option)
+
+    out = []
+    options = [o for o in OPTIONS if grid(o)]
+    # "As γ_k grows, the base width for RBF gets smaller, which results in more of RVs" (§6.4.1, p. 97)
+    if options:
+        keys = [(o, g) for o in options for g in grid(o)]
+
+        def more(*basis, keys=tuple(keys)):  # (bound now: ``keys`` is reused below)
+            means = dict(zip(keys, (b.mean() for b in basis)))
+            return min(_spearman(grid(o), [means[(o, g)] for g in grid(o)]) for o in options)
+
+        samples = tuple(values[k]["basis"] for k in keys)
+        out.append(Claim(
+            "C-6.5-more-rvs", "the number of RVs after practice grows with γ_k",
+            "; ".join(f"{LABELS[o]}: " + ", ".join(f"{values[(o, g)]['basis'].mean():.1f}" for g in grid(o))
+                      + f" at γ_k {', '.join(f'{g:g}' for g in grid(o))}" for o in options),
+            evidence=Evidence(statistic="for each practice option, Spearman's rank correlation between γ_k and the mean "
+                                        "bases after practice over runs; the smallest over the options",
+                              samples=samples, fn=more)))
+    else:
+        out.append(Claim("C-6.5-more-rvs", "the number of RVs after practice grows with γ_k", "needs runs"))
+
+    # "However, the number of active RVs decreases because only task-related bases will capture the
+    # significant mass" (§6.4.1, p. 97), read for dynamic sampling (random sampling: C-6.5-random-more)
+    dyn = [o for o in ("dynamics_next", "dynamics_change") if grid(o)]
+    if dyn:
+        keys = [(o, g) for o in dyn for g in grid(o)]
+
+        def fewer(*active, keys=tuple(keys)):
+            means = dict(zip(keys, (a.mean() for a in active)))
+            return max(_spearman(grid(o), [means[(o, g)] for g in grid(o)]) for o in dyn)
+
+        out.append(Claim(
+            "C-6.5-fewer-active", "with dynamic sampling the active RVs after RL fall as γ_k grows",
+            "; ".join(f"{LABELS[o]}: " + ", ".join(f"{values[(o, g)]['active'].mean():.1f}" for g in grid(o))
+                      for o in dyn),
+            evidence=Evidence(statistic="for each dynamics option, Spearman's rank correlation between γ_k and the mean "
+                                        "active bases (|w| > 1e-5) after RL; the larger over the two",
+                              samples=tuple(values[k]["active"] for k in keys), fn=fewer)))
+    else:
+        out.append(Claim("C-6.5-fewer-active", "with dynamic sampling the active RVs fall as γ_k grows",
+                         "needs the dynamics options"))
+
+    # "With random sampling, the practice stage generates a larger number of RV bases while dynamic
+    # sampling eliminates unnecessary RVs ... when a large number of RVs are used as a fixed basis, the
+    # active RVs are spread over almost all of the basis" (§6.4.1, pp. 97-98)
+    shared = [g for g in grid("random") if all(g in grid(o) for o in dyn)] if dyn else []
+    if shared:
+        keys = [("random", g) for g in shared] + [(o, g) for o in dyn for g in shared]
+
+        def random_more(*strata, keys=tuple(keys)):
+            means = {k: s for k, s in zip(keys, strata)}
+            gap = min(means[("random", g)][:, 0].mean() - max(means[(o, g)][:, 0].mean() for o in dyn) for g in shared)
+            share = (np.mean([means[("random", g)][:, 1].mean() for g in shared])
+                     / np.mean([means[("random", g)][:, 0].mean() for g in shared]))
+            return margins((gap, ">", 0.0), (share, ">=", NEARLY_ALL))
+
+        strata = tuple(np.column_stack([values[k]["basis"], values[k]["active"]]) for k in keys)
+        r_basis = np.mean([values[("random", g)]["basis"].mean() for g in shared])
+        r_active = np.mean([values[("random", g)]["active"].mean() for g in shared])
+        out.append(Claim(
+            "C-6.5-random-more", "random sampling keeps more RVs than dynamic sampling, and nearly all stay active",
+            "bases after practice per γ_k (" + ", ".join(f"{g:g}" for g in shared) + "): " + "; ".join(
+                f"{LABELS[o]} " + ", ".join(f"{values[(o, g)]['basis'].mean():.1f}" for g in shared)
+                for o in ("random", *dyn)) + f"; random sampling's active share {r_active / r_basis:.2f}",
+            evidence=Evidence(statistic=f"the smaller margin of two conditions: the smallest over γ_k of random "
+                                        f"sampling's mean bases minus the larger dynamics option's (> 0, in bases), "
+                                        f"and random sampling's active share, mean active / mean bases over its γ_k "
+                                        f"values (>= {NEARLY_ALL:g})",
+                              samples=strata, fn=random_more)))
+    else:
+        out.append(Claim("C-6.5-random-more", "random sampling keeps more RVs than dynamic sampling",
+                         "needs random and dynamics runs at the same γ_k"))
+    return out
