@@ -41,3 +41,5 @@ hydra:
     params:
       arm: fig_6_4/frvm,fig_6_4/rvm,fig_6_4/nn,fig_6_4/gptd
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first)
+      reading: primary,practice_from_starts
