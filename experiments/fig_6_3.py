@@ -49,6 +49,38 @@ TOL = 0.1    # "converges to good performance": within 10% of the worse arm's fi
 START = 5    # minibatches: "the starting points of the curves" are minibatches 1 .. START
 RV_RANGE = (12, 18)  # "10 repetitions ... different numbers of RVs, ranging from 12 to 18"
 
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = ("the 50 paper runs (4 arms × 10 seeds, and fRVM-RL's 10 under practice_velocity_env) of "
+                    "2026-12-17 at commit 6dd6996")
+PAPER_NOTES_COMMITS = ("6dd6996",)
+PAPER_NOTES = """\
+- **Practice does not give a small basis.** Every practice RVM stops at the text's
+  100-iteration cap with 100 RVs (one basis added per iteration), so the basis is the union of
+  two 100-RV sets, 146-160 bases (98-117 under `practice_velocity_env`); the text has 12-18.
+  The cap, not the data, sets the count: run to convergence on one of these practice sets (1000
+  random states, γ_k = 1), the two RVMs keep 588 and 703 RVs of 1000, with noise variances
+  5e-7 and 2e-4 against target variances 0.005 and 1.2 — the state changes of deterministic
+  dynamics have no noise for the RVM to explain away, so every basis adds evidence. The text's
+  12-18 needs an RVM that stops much earlier or models much more noise than its stated
+  settings do here.
+- **The stated practice box lies mostly outside the task.** With ẋ ∈ [−2, 2] (the primary
+  reading) 3.5% of the practice states, and 0.2% of the practised bases, are inside the env's
+  velocity bounds ±0.07: the bases are features of states the agent never visits, and only
+  8-15 of them keep a weight after RL. The env's own bounds (`practice_velocity_env`) put the
+  bases where the car goes.
+- **fRVM-RL learns less than RVM-RL, not faster.** Primary: fRVM-RL's last 10 minibatches
+  average 887 steps (most evaluations time out at 1000) against RVM-RL's 377;
+  under `practice_velocity_env` 591. Its fixed-basis fitted Q also drifts: the Bellman
+  targets' RMSE passes 1/(1 − γ) = 10 in 8 of 10 runs, and 5 runs pass the divergence bound and
+  stop learning (minibatches 92-172). C-6.3-faster fails under both readings (the primary's
+  statistic is degenerate: the worse arm's final level, 887 steps, is reached at once).
+- **A jump start after all.** Before any minibatch the practised Q already reaches the goal
+  from some start states (step 0: 814 steps, 390 under `practice_velocity_env`, against 1000
+  for every other arm: w_practice predicts the state change, and greedy actions on it happen to
+  push the car), and GPTD's first minibatches are far better than the others'; the arms'
+  starting points differ by 44% (C-6.3-no-jumpstart fails).
+"""
+
 
 # --------------------------------------------------------------------------------------
 # The job
@@ -269,7 +301,7 @@ def plot_bases(ax, history) -> None:
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Rendered, curves_by_arm
+    from sbrl.report import PaperNotes, Rendered, curves_by_arm
 
     history = runs.metric_history(["steps"] + HISTORY_KEYS)
     curves = curves_by_arm(history, "steps")
@@ -282,7 +314,8 @@ def report(runs):
                  fontsize=10)
     ax.legend(fontsize=8, ncol=2)
     data, notes = finish(fig, ax_rv, runs, history, curves)
-    return Rendered(figure=fig, data=data, claims=claims(runs, curves), notes=notes)
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
+    return Rendered(figure=fig, data=data, claims=claims(runs, curves), notes=notes, paper_notes=paper_notes)
 
 
 def finish(fig, ax_rv, runs, history, curves):

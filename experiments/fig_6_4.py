@@ -25,6 +25,32 @@ from experiments.fig_6_3 import HISTORY_KEYS, finish, first_reach, minibatch_xla
 from experiments.fig_6_3 import run  # noqa: F401  (the job: practice + fRVM-RL, or chapter 4's)
 
 CLAIMS = ("C-6.4-faster", "C-6.4-baselines-fail")
+
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = ("the 50 paper runs (4 arms × 10 seeds, and fRVM-RL's 10 under practice_from_starts) of "
+                    "2026-12-17 at commits 6dd6996 and fc1a3e1")
+PAPER_NOTES_COMMITS = ("6dd6996", "fc1a3e1")
+PAPER_NOTES = """\
+- **Practice gives 68-85 bases, the text 7-20.** The 100 practice samples are one stretch of
+  a random-action episode, in which the full-swing pole falls and turns over (in a pilot the
+  angle's spread was 1.3 rad); at γ_k = 20 each state dimension's RVM keeps 38-49 RVs, every
+  fit at the 100-iteration cap, with noise variances 1e-6 to 1e-4 (deterministic dynamics).
+  One step from each of 100 fresh starts instead (`practice_from_starts`) gives 6-12 bases,
+  the text's range.
+- **fRVM-RL's fixed-basis fitted Q diverges.** Its Bellman targets grow within a few
+  minibatches (seed 1: mean target 0.25 at minibatch 1, 28 at 5, past 1/(1 − γ) = 100 at 8) and
+  pass the divergence bound in every run (minibatches 4-16), where learning stops; the frozen
+  policies average 0.42 over minibatches 91-100. The 5-9 bases of `practice_from_starts` drift
+  less (the targets' RMSE passes 100 in 4 of 10 runs, the divergence bound in 1, at minibatch
+  38) but do not learn either: 0.41 over minibatches 91-100 (runs 0.36-0.45), the mean curve
+  never above 0.44. C-6.4-faster fails under both readings.
+- **RVM-RL does not reach the optimum in 100 minibatches either** (0.49 over minibatches
+  91-100; fig-4.6's C-4.6-rvm-balances fails the same way), so C-6.4-faster compares two
+  curves that never reach 0.9: 0 minibatches saved, fails.
+- **The baselines half-fail.** NN averages 0.81 over minibatches 91-100 and balances in 5 of
+  10 runs (mean curve up to 0.95 at minibatch 97); GPTD 0.41. C-6.4-baselines-fail is
+  inconclusive on 10 runs (~19 per arm would decide it).
+"""
 WINDOW = 10  # minibatches: a curve has reached the optimum at m when its mean over m .. m + WINDOW − 1 has
 END = 10     # minibatches: a run's level within 100 minibatches is its mean over the last END
 
@@ -32,7 +58,7 @@ END = 10     # minibatches: a run's level within 100 minibatches is its mean ove
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Rendered, curves_by_arm
+    from sbrl.report import PaperNotes, Rendered, curves_by_arm
 
     history = runs.metric_history(["mean_reward"] + HISTORY_KEYS)
     curves = curves_by_arm(history, "mean_reward")
@@ -46,7 +72,8 @@ def report(runs):
                  f"band;\ndashed: interquartile mean over runs; dotted: the level read as the optimum", fontsize=10)
     ax.legend(fontsize=8, ncol=2)
     data, notes = finish(fig, ax_rv, runs, history, curves)
-    return Rendered(figure=fig, data=data, claims=claims(curves), notes=notes)
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
+    return Rendered(figure=fig, data=data, claims=claims(curves), notes=notes, paper_notes=paper_notes)
 
 
 def claims(curves):

@@ -41,6 +41,29 @@ LABELS = {"random": "(a) random sampling", "dynamics_next": "(b) dynamics, next 
           "dynamics_change": "(c) dynamics, state change"}
 NEARLY_ALL = 0.9  # "almost all of the basis": an active share of at least 90%
 
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 150 paper runs (3 options × 5 values of γ_k × 10 seeds) of 2026-12-17 at commit 633710d"
+PAPER_NOTES_COMMITS = ("633710d",)
+PAPER_NOTES = """\
+- **The bases after practice grow with γ_k, and random sampling keeps the most** (C-6.5-more-rvs
+  and C-6.5-random-more hold): from 8-9 (dynamics) and 25 (random) bases at γ_k = 0.01 to 77 and
+  100 at γ_k = 20. Random sampling saturates: from γ_k = 5 nearly every one of its 100 samples
+  is a basis. The counts are the text's trend, not its level: fig-6.4's γ_k = 20 gives 77 bases
+  where the text has 7-20 (fig-6.4's notes).
+- **The active bases rise with γ_k instead of falling** (C-6.5-fewer-active fails: ρ = +1 for
+  both dynamics options). Part of it is divergence: at γ_k ≥ 5 every run's Bellman targets pass
+  the divergence bound (minibatches 4-37) and learning stops with every weight still non-zero
+  — a switched-off basis fades by (1 − c) = 0.8 per minibatch and needs about 50 minibatches
+  to fall below 1e-5 — and at γ_k = 1, 1, 3 and 10 runs of 10 stop (state change, next state,
+  random; minibatches 28-96). But the rise is there in the runs that never stopped too:
+  1.4-1.8 active bases of 8-9 at γ_k = 0.01, 26-27 of 30-33 at 0.1.
+- **No option and no γ_k learns to balance.** The area under the reward curve stays at 30-41
+  of a possible 100 (an average reward of 0.3-0.4 per step, near the untrained agents' 0.33 at
+  minibatch 0); the broad kernel γ_k = 0.01 gives the steadiest areas (sd 1.2-1.5, a policy that
+  barely changes), the narrow ones the most varied (sd up to 18). The text's areas are not
+  given in numbers (their variation, 1.06-6.89, is); its fig-6.4 balances with γ_k = 20.
+"""
+
 
 def arm_name(option: str, gamma: float) -> str:
     """The arm of one (practice option, γ_k): ``conf/arm/fig_6_5/<option>.yaml``'s
@@ -89,7 +112,7 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Rendered
+    from sbrl.report import PaperNotes, Rendered
 
     history = runs.metric_history(["mean_reward", "diverged"])
     values = per_run(runs, history)
@@ -113,16 +136,19 @@ def report(runs):
         twin.set_ylim(bottom=0)
         ax.set_title(LABELS[option], fontsize=10)
         lines = ax.get_legend_handles_labels()[0] + twin.get_legend_handles_labels()[0]
-        ax.legend(lines, [h.get_label() for h in lines], fontsize=7, loc="upper left")
         for g in gammas:
             v = values[(option, g)]
             rows += [{"option": option, "gamma_k": g, "seed": i, "basis": b, "active": a, "area": s}
                      for i, (b, a, s) in enumerate(zip(v["basis"], v["active"], v["area"]))]
+    if rows:
+        fig.legend(lines, [h.get_label() for h in lines], fontsize=8, loc="lower center", ncol=3)
     fig.suptitle(f"fig-6.5: γ_k and the practice options, pole balancing ({runs.profile}, {len(runs)} runs); "
                  f"means over runs", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     data = pd.DataFrame(rows)
-    return Rendered(figure=fig, data=data, claims=claims(values), notes=notes(runs, history, data))
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
+    return Rendered(figure=fig, data=data, claims=claims(values), notes=notes(runs, history, data),
+                    paper_notes=paper_notes)
 
 
 def notes(runs, history, data) -> str:
@@ -137,7 +163,9 @@ def notes(runs, history, data) -> str:
              "", "| option | γ_k | runs | bases after practice | active after RL | area (mean ± sd) | fRVM-RL stopped "
              "(targets diverged) |", "|:--|--:|--:|--:|--:|--:|--:|"]
     stopped = curves_by_arm(history, "diverged")
-    for (option, g), frame in data.groupby(["option", "gamma_k"], sort=True):
+    order = {o: i for i, o in enumerate(OPTIONS)}
+    groups = sorted(data.groupby(["option", "gamma_k"]), key=lambda item: (order[item[0][0]], item[0][1]))
+    for (option, g), frame in groups:
         arm = arm_name(option, g)
         n_stop = int((stopped[arm][1] > 0).any(axis=1).sum()) if arm in stopped else 0
         lines.append(f"| {LABELS[option]} | {g:g} | {len(frame)} | {frame.basis.mean():.1f} | {frame.active.mean():.1f} | "

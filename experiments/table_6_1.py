@@ -25,7 +25,9 @@ Four classifiers from scikit-learn, each on the features standardised (a pipelin
 
 The text's table reads as **training accuracy** (nonlinear logistic regression 100 of 100);
 the report gives it and, beside it, the stratified 5-fold cross-validated accuracy and the
-majority-class rate (what a constant prediction scores).
+majority-class rate (what a constant prediction scores); and, since a label no run reaches
+tells nothing about the features, the same classifiers against the runs' median average
+reward (a supplementary table; no claim rests on it).
 
 Claim (threshold in CATALOGUE.md):
 
@@ -55,6 +57,25 @@ END = 10            # minibatches: a run's average reward is its greedy level ov
 HIDDEN = 10         # hidden tanh units of the nonlinear logistic regression
 CV_FOLDS = 5
 N_RESAMPLES = 200   # bootstrap resamples of the claim (each refits the four classifiers)
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 100 paper runs of 2026-12-17 at commit 633710d"
+PAPER_NOTES_COMMITS = ("633710d",)
+PAPER_NOTES = """\
+- **No run succeeds, so the text's label has one class.** These are fig-6.4's fRVM-RL runs,
+  whose fixed-basis fits diverge (fig-6.4's notes): the runs' average reward over their last 10
+  minibatches is 0.03-0.82, mean 0.41, and none passes 0.9. Every classifier is then the
+  constant prediction, and C-6.1-nonlinear-best fails (0: nothing separates better).
+- **Against the median split the table's pattern appears — on the training data only.** With
+  the label "average reward above the runs' median" (a split these runs have; not the text's),
+  the training accuracies are LDA 65%, QDA 70%, linear logistic regression 62% and the network
+  100%, close to the text's 63, 69, 74 and 100 of 100; but stratified 5-fold cross-validation
+  gives 52-56% for all four, the majority-class rate of 50% within noise. The network's 100%
+  is a fit of 100 points with 141 weights, not a separation the features carry to new
+  practices: here the 12 features do not predict how the following RL run does, and a
+  training accuracy of 100/100 is what a classifier with more weights than runs can score on
+  labels it cannot predict.
+"""
+
 #: the text's training accuracies, of 100 (table 6.1)
 TEXT = {"LDA": 63, "QDA": 69, "linear logistic regression": 74, "nonlinear logistic regression": 100}
 
@@ -145,7 +166,9 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Rendered
+    from matplotlib.ticker import MaxNLocator, NullFormatter
+
+    from sbrl.report import PaperNotes, Rendered
 
     history = runs.metric_history(["mean_reward"])
     X, reward, label, seeds = dataset(runs, history)
@@ -158,6 +181,10 @@ def report(runs):
             ax.axhline(SUCCESS, color="grey", linestyle=":", linewidth=1)
             if feature == "pred_var" and np.all(x > 0):
                 ax.set_xscale("log")
+                ax.xaxis.set_minor_formatter(NullFormatter())
+            else:
+                ax.xaxis.set_major_locator(MaxNLocator(4))
+            ax.tick_params(labelsize=7)
             ax.set_xlabel(f"{FEATURE_LABELS[feature]}, {DIM_LABELS[d]}", fontsize=8)
             if d == 0:
                 ax.set_ylabel("average reward")
@@ -171,10 +198,19 @@ def report(runs):
                      "cv_accuracy": cv_accuracy(model, X, label), "text_of_100": TEXT[name]})
     table = pd.DataFrame(rows)
     data = pd.DataFrame(X, columns=feature_names()).assign(seed=seeds, average_reward=reward, label=label)
-    return Rendered(figure=fig, data=data, claims=claims(X, label, table), notes=notes(runs, reward, label, table))
+    split = None
+    if len(reward) >= 2 * CV_FOLDS:
+        level = float(np.median(reward))  # the median split: do the features tell the better half?
+        halves = (reward > level).astype(int)
+        split = (level, pd.DataFrame([{"classifier": name, "training_accuracy": training_accuracy(model, X, halves),
+                                       "cv_accuracy": cv_accuracy(model, X, halves)}
+                                      for name, model in classifiers().items()]))
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
+    return Rendered(figure=fig, data=data, claims=claims(X, label, table),
+                    notes=notes(runs, reward, label, table, split), paper_notes=paper_notes)
 
 
-def notes(runs, reward, label, table) -> str:
+def notes(runs, reward, label, table, split=None) -> str:
     n, k = len(label), int(label.sum())
     majority = max(k, n - k) / n if n else float("nan")
 
@@ -192,6 +228,13 @@ def notes(runs, reward, label, table) -> str:
     if k in (0, n):
         lines += ["", f"- Every run is on one side of {SUCCESS:g}: one class, nothing to separate; every classifier "
                       "is the constant prediction of it (100% above)."]
+    if split is not None:
+        level, split_table = split
+        lines += ["", f"- The features against a label that does split these runs (not the text's; no claim rests on "
+                      f"it): average reward above the runs' median, {level:.3f} (majority-class rate 50%):", "",
+                  f"| classifier | training accuracy | stratified {CV_FOLDS}-fold CV accuracy |", "|:--|--:|--:|"]
+        for row in split_table.itertuples(index=False):
+            lines.append(f"| {row.classifier} | {pct(row.training_accuracy)} | {pct(row.cv_accuracy)} |")
     return "\n".join(lines)
 
 
