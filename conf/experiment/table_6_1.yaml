@@ -20,7 +20,7 @@ caption: >-
 
 scales:
   paper: {runs: 100, n_minibatches: 100, samples: 1000, practice_samples: 100, n_start_states: 3, max_steps: 1000}
-  smoke: {runs: 4, n_minibatches: 3, samples: 100, practice_samples: 30, n_start_states: 1, max_steps: 100}
+  smoke: {runs: 2, n_minibatches: 3, samples: 100, practice_samples: 30, n_start_states: 1, max_steps: 100}
 scale: ${scales.${profile}}
 
 agent:

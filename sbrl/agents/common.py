@@ -1,5 +1,8 @@
 """What every agent shares: state-action inputs, transition batches, greedy evaluation.
 
+Greedy evaluation starts from fixed start states, or, for an env that cannot be reset into
+a given state (``seeded_starts``: the Box2D tasks), from fixed reset seeds.
+
 Q functions here are over discrete actions. Two input layouts (section 3.2):
 - state-action inputs x = (s, a), one FA output: Q(s, a) = f(x) (RVM-RL, NN, GPTD);
 - state inputs and one output per action: Q(s, ·) = f(s) (moRVM-RL, eq. 3.1).
@@ -120,15 +123,40 @@ class Transitions:
 QValues = Callable[[np.ndarray], np.ndarray]  # states (n, ds) -> Q values (n, A)
 
 
+def seeded_starts(env: gym.Env) -> bool:
+    """Whether ``env`` cannot be reset into a given state (its ``seeded_starts`` attribute,
+    the Box2D tasks of :mod:`sbrl.envs.box2d`): then the evaluation's start "states" are
+    reset seeds (:func:`fixed_start_states`, :func:`greedy_evaluation`)."""
+    return bool(getattr(env.unwrapped, "seeded_starts", False))
+
+
+def _start_seeds(start_states: np.ndarray) -> np.ndarray:
+    """The (n, 1) start "states" of a seeded-starts env as integer reset seeds."""
+    seeds = np.asarray(start_states, dtype=float)
+    if seeds.ndim != 2 or seeds.shape[1] != 1 or np.any(seeds != np.round(seeds)) or np.any(seeds < 0):
+        raise ValueError(f"an env with seeded starts takes (n, 1) non-negative integer reset seeds as its "
+                         f"start states (got an array of shape {seeds.shape})")
+    return seeds[:, 0].astype(np.int64)
+
+
 def greedy_evaluation(env_cfg, q_values: QValues, start_states: np.ndarray, max_steps: int,
                       record: bool = False) -> dict:
     """Greedy episodes from fixed start states, all stepped together (one batched Q call
     per step). Returns per-episode ``steps`` (to termination; ``max_steps`` if never),
     ``returns``, ``mean_reward`` (return / steps) and, with ``record``, ``trajectories``
-    (a list of (steps + 1, ds) state arrays)."""
+    (a list of (steps + 1, ds) state arrays).
+
+    Each episode starts by ``reset(seed=0, options={"start_state": s})``; for an env with
+    :func:`seeded_starts` (it has no settable start state) the rows of ``start_states`` are
+    (n, 1) reset seeds instead and each episode starts by ``reset(seed=s)`` — the same
+    episode for the same seed and policy."""
     start_states = np.atleast_2d(np.asarray(start_states, dtype=float))
     envs = [make_env(env_cfg).unwrapped for _ in start_states]
-    states = np.stack([as_state(e.reset(seed=0, options={"start_state": s})[0]) for e, s in zip(envs, start_states)])
+    if envs and seeded_starts(envs[0]):
+        states = np.stack([as_state(e.reset(seed=int(seed))[0]) for e, seed in zip(envs, _start_seeds(start_states))])
+    else:
+        states = np.stack([as_state(e.reset(seed=0, options={"start_state": s})[0])
+                           for e, s in zip(envs, start_states)])
     n = len(envs)
     steps = np.full(n, max_steps)
     returns = np.zeros(n)
@@ -158,9 +186,14 @@ def greedy_evaluation(env_cfg, q_values: QValues, start_states: np.ndarray, max_
 
 def fixed_start_states(env_cfg, n: int, seed: int = 12345) -> np.ndarray:
     """``n`` start states drawn by the env's own reset distribution from a fixed seed:
-    the same evaluation states for every run and arm of a figure."""
+    the same evaluation states for every run and arm of a figure. For an env with
+    :func:`seeded_starts` the (n, 1) reset seeds themselves (the same numbers that draw
+    the states of the others), which :func:`greedy_evaluation` resets with."""
     env = make_env(env_cfg)
     rng = np.random.default_rng(seed)
+    if seeded_starts(env):
+        env.close()
+        return np.array([[float(rng.integers(2**31 - 1))] for _ in range(n)])
     states = np.stack([as_state(env.reset(seed=int(rng.integers(2**31 - 1)))[0]) for _ in range(n)])
     env.close()
     return states

@@ -10,6 +10,8 @@ id                           class                                              
 ``sbrl/PoleBalancing-v0``    :class:`~sbrl.envs.pole_balancing.PoleBalancingEnv`      Box(4) / Discrete(3)       1000
 ``sbrl/OctopusArm-v0``       :class:`~sbrl.envs.octopus_arm.OctopusArmEnv`            Box(88 or 90) / Box(30)    1000
 ``sbrl/ContinuousChain-v0``  :class:`~sbrl.envs.continuous_chain.ContinuousChainEnv`  Box(1) / Box(1)            50
+``sbrl/LunarLander-v3``      :class:`~sbrl.envs.box2d.LunarLanderEnv`                 Box(8) / Discrete(4)       1000
+``sbrl/CarRacing-v3``        :class:`~sbrl.envs.box2d.CarRacingPixelsEnv`             Box(144) / Discrete(5)     1000
 ===========================  =======================================================  =========================  =========
 
 ``sbrl/ContinuousChain-v0`` is not in the text: Figure 5.2 shows a multimodal Q on a problem
@@ -26,11 +28,15 @@ Conventions shared by every env (each class docstring is that env's full specifi
 * Non-episodic tasks never terminate and end by truncation (``max_episode_steps``); goal
   arrivals terminate.  ``reset(options={"start_state": ...})`` sets the start state of the
   envs that have one to choose (the octopus arm takes ``options={"goal": (x, y)}``).
+  An env that cannot be put into a given state says so with ``seeded_starts = True``: its
+  evaluation start "states" are reset seeds (:func:`sbrl.agents.common.greedy_evaluation`).
 * ``render_mode="rgb_array"`` (mountain car, pole balancing, octopus arm) returns an
   (H, W, 3) uint8 frame drawn with numpy; nothing needs a screen.
 
-The Box2D tasks of chapter 6 are gymnasium's own ``LunarLander-v3`` and ``CarRacing-v3``
-(install the ``box2d`` extra); they need no registration here.
+The Box2D tasks of chapter 6 (section 6.3.3) are gymnasium's ``LunarLander-v3`` and
+``CarRacing-v3`` with discrete actions, as the subclasses of :mod:`sbrl.envs.box2d` that add
+``state_bounds`` and ``seeded_starts`` (CarRacing's observation also made 144 grey-level
+block averages in [0, 1]); they need the ``box2d`` extra, imported only when one is made.
 """
 
 from __future__ import annotations
@@ -46,6 +52,7 @@ from sbrl.envs.pole_balancing import PoleBalancingEnv
 from sbrl.envs.two_state import TwoStateEnv
 
 __all__ = [
+    "BOX2D_IDS",
     "ENV_IDS",
     "ChainEnv",
     "ContinuousChainEnv",
@@ -67,13 +74,19 @@ _REGISTRY = {
     "sbrl/OctopusArm-v0": ("sbrl.envs.octopus_arm:OctopusArmEnv", 1000),
     "sbrl/ContinuousChain-v0": ("sbrl.envs.continuous_chain:ContinuousChainEnv", 50),
 }
+#: gymnasium's Box2D tasks (section 6.3.3; the ``box2d`` extra), not the dissertation's own envs
+_BOX2D_REGISTRY = {
+    "sbrl/LunarLander-v3": ("sbrl.envs.box2d:LunarLanderEnv", 1000),
+    "sbrl/CarRacing-v3": ("sbrl.envs.box2d:CarRacingPixelsEnv", 1000),
+}
 
 ENV_IDS = tuple(_REGISTRY)
+BOX2D_IDS = tuple(_BOX2D_REGISTRY)
 
 
 def register_envs() -> None:
     """Register every sbrl id with gymnasium (idempotent; run on import)."""
-    for env_id, (entry_point, max_steps) in _REGISTRY.items():
+    for env_id, (entry_point, max_steps) in {**_REGISTRY, **_BOX2D_REGISTRY}.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
 
