@@ -55,7 +55,7 @@ import numpy as np
 from omegaconf import DictConfig
 from tqdm import tqdm
 
-from experiments.fig_6_3 import build_frvm_rl, minibatch_xlabel, practise_for
+from experiments.fig_6_3 import build_frvm_rl, log_practice_npz, minibatch_xlabel, practise_for
 
 log = logging.getLogger(__name__)
 
@@ -154,9 +154,7 @@ def run(cfg: DictConfig, run) -> None:
     run.log_metrics(0, {**practised.metrics(), **extra, **crashes})
     log.info("practice: %d samples, %d bases, %.0f%% of them in crashing episodes", len(practised.samples),
              len(practised.basis), 100 * crashes["practice_crash_share"])
-    run.log_npz("practice", basis=practised.basis, weights=practised.weights, intercept=np.array(practised.intercept),
-                states=practised.samples.states, actions=practised.samples.actions,
-                next_states=practised.samples.next_states, targets=practised.targets)
+    log_practice_npz(run, practised)
     agent = build_frvm_rl(cfg, practised)
     ev = cfg.evaluation
     starts = fixed_start_states(cfg.env, ev.n_start_states, seed=ev.start_seed)

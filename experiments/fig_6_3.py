@@ -138,6 +138,14 @@ def practise_for(cfg: DictConfig):
     return practised, extra
 
 
+def log_practice_npz(run, practised) -> None:
+    """The practised basis, its initial weights and the practice samples and targets, as the
+    run's ``practice.npz``."""
+    run.log_npz("practice", basis=practised.basis, weights=practised.weights, intercept=np.array(practised.intercept),
+                states=practised.samples.states, actions=practised.samples.actions,
+                next_states=practised.samples.next_states, targets=practised.targets)
+
+
 def run_frvm_rl_job(cfg: DictConfig, run) -> None:
     """Practice, then fRVM-RL for ``agent.n_minibatches`` with greedy evaluation after each
     (:func:`sbrl.agents.fitted_q.run_fitted_q`); logs the practice diagnostics (step 0), the
@@ -150,9 +158,7 @@ def run_frvm_rl_job(cfg: DictConfig, run) -> None:
     run.log_metrics(0, metrics)
     log.info("practice: %d samples, %d bases (RVs per dimension %s)", len(practised.samples),
              len(practised.basis), [int(o["n_rv"]) for o in practised.outputs])
-    run.log_npz("practice", basis=practised.basis, weights=practised.weights, intercept=np.array(practised.intercept),
-                states=practised.samples.states, actions=practised.samples.actions,
-                next_states=practised.samples.next_states, targets=practised.targets)
+    log_practice_npz(run, practised)
     agent = build_frvm_rl(cfg, practised)
     ev = cfg.evaluation
     starts = fixed_start_states(cfg.env, ev.n_start_states, seed=ev.start_seed)
@@ -279,12 +285,26 @@ def plot_curves(ax, curves, arms=ARMS) -> None:
             plot_iqm(ax, *curves[arm], label=f"{LABELS[arm]} IQM", color=COLORS[arm])
 
 
+def frozen_after_stop(history, key: str, arm: str = "frvm"):
+    """(steps, runs × steps) of ``key`` for ``arm`` over every minibatch: a run whose learning
+    stopped (fitted-Q divergence) logs no bases from then on, and its target FA — so its
+    bases — stays as it was, so its last value is carried forward to the runs' last minibatch."""
+    frame = history[(history["arm"] == arm) & (history["key"] == key)]
+    last = int(history[history["arm"] == arm]["step"].max())
+    table = frame.pivot_table(index="seed", columns="step", values="value")
+    table = table.reindex(columns=range(int(table.columns.min()), last + 1)).ffill(axis=1)
+    return table.columns.to_numpy(), table.to_numpy()
+
+
 def plot_bases(ax, history) -> None:
     """The bases over the run: RVM-RL's RVs and GPTD's dictionary (``n_rv``), fRVM-RL's
     active bases (``n_active_rv``) and its fixed basis (``n_rv``, dotted)."""
     from sbrl.report import curves_by_arm, plot_band
 
     n_rv, active = curves_by_arm(history, "n_rv"), curves_by_arm(history, "n_active_rv")
+    for key, curves in (("n_rv", n_rv), ("n_active_rv", active)):
+        if "frvm" in curves:
+            curves["frvm"] = frozen_after_stop(history, key)
     for arm in ("rvm", "gptd"):
         if arm in n_rv:
             plot_band(ax, *n_rv[arm], label=LABELS[arm], color=COLORS[arm])

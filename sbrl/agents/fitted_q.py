@@ -172,7 +172,7 @@ class FittedQAgent:
         if self.diverged_at is not None:  # learning has stopped (module docstring)
             self.timers.targets += time.perf_counter() - t0
             return {"train_rmse": float("nan"), "accepted": 0.0, "epsilon": self.exploration.epsilon,
-                    "fit_seconds": 0.0, "target_mean": float("nan"), "diverged": 1.0}
+                    "fit_seconds": 0.0, "target_mean": float("nan"), "diverged": 1.0, **self._basis_metrics()}
         t1 = time.perf_counter()
         model = self.fa if self.warm_start else clone(self.fa)
         # The chapter configs cap each RVM fit at the dissertation's 100 iterations: a fit the
@@ -207,10 +207,14 @@ class FittedQAgent:
             # the transferred RVs (rows len(X).. of the fit) that stay RVs of the new fit
             metrics["transferred"] = float(len(X0))
             metrics["transferred_kept"] = float(np.sum(np.asarray(model.relevance_indices_) >= len(X)))
-        if self.target is not None and hasattr(self.target, "weights") and hasattr(self.target, "n_active"):
-            metrics["n_rv"] = float(len(self.target))
-            metrics["n_active_rv"] = float(self.target.n_active())
+        metrics.update(self._basis_metrics())
         return metrics
+
+    def _basis_metrics(self) -> Dict[str, float]:
+        """The target expansion's bases (``n_rv``) and those with |w| > 1e-5 (``n_active_rv``)."""
+        if self.target is not None and hasattr(self.target, "weights") and hasattr(self.target, "n_active"):
+            return {"n_rv": float(len(self.target)), "n_active_rv": float(self.target.n_active())}
+        return {}
 
     def evaluate(self, start_states: np.ndarray, max_steps: int, record: bool = False) -> dict:
         t0 = time.perf_counter()
