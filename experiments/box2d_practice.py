@@ -69,6 +69,30 @@ END = 5  # minibatches: a run's final return is its mean over the last END
 NEAR_ZERO = 0.01  # a state's largest kernel feature below this: "feature values near zero"
 CRASH_REWARD = -100.0  # the terminal reward of a crash (sbrl.envs.box2d.CRASH_REWARD)
 
+#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
+PAPER_NOTES_RUNS = "the 10 paper runs (2 envs × 5 seeds) of 2026-12-17 at commit fb95ee8"
+PAPER_NOTES_COMMITS = ("fb95ee8",)
+PAPER_NOTES = """\
+- **Neither env learns** (C-6.6-box2d-limits holds, −636 [−813, −462]): LunarLander's final
+  greedy returns are −201 to −759 (the best evaluation of any run −99), CarRacing's −93 in
+  every run.
+- **LunarLander: the practice is crashes, as the text says, but the features are not near
+  zero.** 95% of the practice samples lie in episodes that end in a crash (55 of the 55
+  practice episodes that ended); yet only 0-0.1% of the states the greedy lander visits have a
+  largest kernel feature below 0.01 (median largest feature 0.93-0.99): with γ_k = 1 on
+  inputs standardised by the lander's observation box, the 192-242 bases are broad and cover
+  where it flies. It fails otherwise: its fixed-basis fitted Q diverges in 5 of 5 runs
+  (learning stopped at minibatches 7-31). A narrower
+  kernel brings the text's mechanism: in a 15-minibatch pilot with γ_k = 20, 12-14% of the
+  visited states had features near zero (not a committed run).
+- **CarRacing: the car stays where it practised.** The greedy car never gets away from the
+  start: the largest feature's median over its visited states is 0.996, and its return falls
+  to −93 (about −0.1 per frame for 1000 frames, a few tiles) in every run by the last
+  minibatch. So the text's "travels far from the starting region with zero feature values"
+  never arises here; these runs are also short (15 minibatches, the frames' cost), so they
+  say that it does not learn quickly, not that it cannot.
+"""
+
 
 # --------------------------------------------------------------------------------------
 # The evidence of the job
@@ -254,7 +278,7 @@ def practice_line(runs, arm: str) -> str:
 def report(runs):
     import matplotlib.pyplot as plt
 
-    from sbrl.report import Rendered, curves_by_arm, plot_band
+    from sbrl.report import PaperNotes, Rendered, curves_by_arm, plot_band
 
     history = runs.metric_history(["return", "near_zero_share", "max_feature_median", "n_active_rv", "train_rmse"])
     curves = curves_by_arm(history, "return")
@@ -274,7 +298,9 @@ def report(runs):
     notes = ["## These runs", "", evidence_notes(runs)]
     notes += [practice_line(runs, arm) for arm in ARMS]
     notes.append(protocol_line(runs, curves))
-    return Rendered(figure=fig, data=data, claims=claims(curves), notes="\n".join(n for n in notes if n is not None))
+    paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
+    return Rendered(figure=fig, data=data, claims=claims(curves), notes="\n".join(n for n in notes if n is not None),
+                    paper_notes=paper_notes)
 
 
 def protocol_line(runs, curves) -> str:

@@ -853,9 +853,13 @@ def write_index(out_dir: Union[str, Path, None] = None, scale: Optional[str] = N
 
 
 def _figure_sort_key(name: str):
+    """Figures and tables in dissertation order (fig-4.3 before table-4.1 before fig-4.6);
+    a report without a number (box2d-practice) after them, by name."""
     kind, _, number = name.partition("-")
-    parts = [int(p) if p.isdigit() else p for p in number.split(".")]
-    return (parts, kind)
+    parts = number.split(".")
+    if not all(p.isdigit() for p in parts):
+        return (1, [], name)
+    return (0, [int(p) for p in parts], kind)
 
 
 def _log_report_run(figure: str, target: Path, runs: Runs, extra: Sequence[str] = ()) -> None:
