@@ -76,6 +76,12 @@ def parse_arm(arm: str) -> Tuple[str, float]:
     return option, float(gamma)
 
 
+def arm_option(arm: str) -> str:
+    """The ``conf/arm/fig_6_5/`` option of an arm (``random_g0.1`` → ``random``): what a
+    reading is checked against (a reading of the practice does not depend on γ_k)."""
+    return parse_arm(arm)[0]
+
+
 def sweep_arms(spec: dict, profile: str) -> List[str]:
     """The arms the sweep runs at ``profile``: every option × every γ_k of the scale's grid."""
     arms = [a.strip().rsplit("/", 1)[-1] for a in str(spec["hydra"]["sweeper"]["params"]["arm"]).split(",")]

@@ -47,3 +47,6 @@ hydra:
       arm: fig_6_5/random,fig_6_5/dynamics_next,fig_6_5/dynamics_change
       fa.gamma: ${scale.gammas}
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first):
+      # practice_from_starts changes the dynamics options only
+      reading: primary,practice_from_starts

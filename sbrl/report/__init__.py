@@ -544,7 +544,7 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
         if short:
             incomplete.append((PRIMARY, short))
     for reading in _rendered_readings(experiment, every):
-        unchanged = _unchanged_arms(experiment, every, reading)
+        unchanged = _unchanged_arms(experiment, every, reading, getattr(module, "arm_option", None))
         runs_all = every.under(reading, unchanged)
         # the verdicts on the text's number of seeds; seeds beyond them (run to decide an
         # inconclusive claim) give extra rows, labelled (claims.csv column extra_seeds)
@@ -628,9 +628,10 @@ def _rendered_readings(experiment: str, runs: Runs) -> List[str]:
     return [r for r in declared if r in found] + [r for r in found if r not in declared]
 
 
-def _unchanged_arms(experiment: str, runs: Runs, reading: str) -> List[str]:
+def _unchanged_arms(experiment: str, runs: Runs, reading: str, arm_option=None) -> List[str]:
     """The arms of these runs that ``reading`` leaves as in the primary reading (their jobs
-    were skipped; the primary runs stand in for them)."""
+    were skipped; the primary runs stand in for them). ``arm_option`` maps an arm's name to
+    its ``conf/arm/<experiment>/`` option where they differ (fig-6.5's ``random_g0.1``)."""
     from sbrl.app import ConfigError, reading_changes
 
     if reading == PRIMARY:
@@ -638,7 +639,8 @@ def _unchanged_arms(experiment: str, runs: Runs, reading: str) -> List[str]:
     unchanged = []
     for arm in runs.arms:
         try:
-            if not reading_changes(experiment, arm, reading, runs.profile):
+            option = arm_option(arm) if arm_option is not None else arm
+            if not reading_changes(experiment, option, reading, runs.profile):
                 unchanged.append(arm)
         except ConfigError:  # an arm that no longer exists: nothing stands in for it
             continue
