@@ -41,7 +41,7 @@ Claim (threshold in CATALOGUE.md):
 from __future__ import annotations
 
 import warnings
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 import numpy as np
 
