@@ -42,8 +42,9 @@ LABELS = {"random": "(a) random sampling", "dynamics_next": "(b) dynamics, next 
 NEARLY_ALL = 0.9  # "almost all of the basis": an active share of at least 90%
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 150 paper runs (3 options × 5 values of γ_k × 10 seeds) of 2026-12-17 at commit 633710d"
-PAPER_NOTES_COMMITS = ("633710d",)
+PAPER_NOTES_RUNS = ("the 250 paper runs (3 options × 5 values of γ_k × 10 seeds, and the dynamics options' 100 under "
+                    "practice_from_starts) of 2026-12-17 at commits 633710d and 4901029")
+PAPER_NOTES_COMMITS = ("633710d", "4901029")
 PAPER_NOTES = """\
 - **The bases after practice grow with γ_k, and random sampling keeps the most** (C-6.5-more-rvs
   and C-6.5-random-more hold): from 8-9 (dynamics) and 25 (random) bases at γ_k = 0.01 to 77 and
@@ -62,6 +63,12 @@ PAPER_NOTES = """\
   minibatch 0); the broad kernel γ_k = 0.01 gives the steadiest areas (sd 1.2-1.5, a policy that
   barely changes), the narrow ones the most varied (sd up to 18). The text's areas are not
   given in numbers (their variation, 1.06-6.89, is); its fig-6.4 balances with γ_k = 20.
+- **Under `practice_from_starts`** (each dynamics sample one step from a fresh start) the
+  dynamics options keep 4-14 bases (at γ_k = 20: 7.6 and 14.3, inside the text's 7-20), still
+  growing with γ_k (C-6.5-more-rvs inconclusive, ρ = 1 [0.7, 1]); far fewer runs stop (7-8 of
+  10 at γ_k = 5, 1 at 20); the active bases still rise with γ_k (0 at 0.01, where every weight
+  fades, to 7-14 at 20: C-6.5-fewer-active fails again); random sampling, unchanged, keeps far
+  more (C-6.5-random-more holds). The areas stay at 34-42: no balancing under either reading.
 """
 
 
