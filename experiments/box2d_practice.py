@@ -49,15 +49,11 @@ Claim (threshold in CATALOGUE.md):
 
 from __future__ import annotations
 
-import logging
-
 import numpy as np
 from omegaconf import DictConfig
-from tqdm import tqdm
 
-from experiments.fig_6_3 import build_frvm_rl, log_practice_npz, minibatch_xlabel, practise_for
-
-log = logging.getLogger(__name__)
+from experiments.fig_4_6 import per_run_level
+from experiments.fig_6_3 import minibatch_xlabel, practice_summary, run_frvm_rl_job
 
 CLAIMS = ("C-6.6-box2d-limits",)
 ARMS = ("lunar_lander", "car_racing")
@@ -162,66 +158,48 @@ def practice_crashes(env_cfg, samples, env_seed: int, episode_steps=None) -> dic
 # The job
 # --------------------------------------------------------------------------------------
 def run(cfg: DictConfig, run) -> None:
-    """Practice (fig-6.3's :func:`~experiments.fig_6_3.practise_for`), the practice's crashes,
-    then fRVM-RL (fig-6.3's :func:`~experiments.fig_6_3.build_frvm_rl`) for
-    ``agent.n_minibatches`` with a greedy evaluation after each from fixed reset seeds, and
-    the near-zero feature share of the evaluations at steps 0, 1 and the last minibatch."""
-    from sbrl.agents.common import fixed_start_states
-    from sbrl.agents.fitted_q import run_fitted_q
+    """fig-6.3's fRVM-RL job (:func:`experiments.fig_6_3.run_frvm_rl_job`: practice, then
+    fRVM-RL with a greedy evaluation after each minibatch, here from fixed reset seeds) with
+    this section's evidence: the practice's crashes (step 0) and the near-zero feature share
+    of the evaluations at steps 0, 1 and the last minibatch."""
     from sbrl.seeding import child_seed
 
     if cfg.agent.kind != "frvm_rl":
         raise ValueError(f"box2d_practice runs fRVM-RL arms only (got agent.kind {cfg.agent.kind!r})")
-    practised, extra = practise_for(cfg)
-    crashes = practice_crashes(cfg.env, practised.samples, child_seed(cfg.seed, "practice_env"),
-                               cfg.agent.practice.episode_steps)
-    run.log_metrics(0, {**practised.metrics(), **extra, **crashes})
-    log.info("practice: %d samples, %d bases, %.0f%% of them in crashing episodes", len(practised.samples),
-             len(practised.basis), 100 * crashes["practice_crash_share"])
-    log_practice_npz(run, practised)
-    agent = build_frvm_rl(cfg, practised)
-    ev = cfg.evaluation
-    starts = fixed_start_states(cfg.env, ev.n_start_states, seed=ev.start_seed)
-    n = int(cfg.agent.n_minibatches)
-    gamma = float(cfg.fa.gamma)
 
-    # the evaluations record their greedy trajectories (the same episodes: only kept, not re-run)
-    evaluate, visited = agent.evaluate, {}
+    def crashes(cfg, practised):
+        return practice_crashes(cfg.env, practised.samples, child_seed(cfg.seed, "practice_env"),
+                                cfg.agent.practice.episode_steps)
 
-    def recording(start_states, max_steps, record=False):
-        result = evaluate(start_states, max_steps, record=True)
-        visited["states"] = np.vstack(result["trajectories"])
-        return result
+    def observe(agent, practised, log_fn, n):
+        # the evaluations record their greedy trajectories (the same episodes: only kept, not re-run)
+        evaluate, visited = agent.evaluate, {}
 
-    agent.evaluate = recording
+        def recording(start_states, max_steps, record=False):
+            result = evaluate(start_states, max_steps, record=True)
+            visited["states"] = np.vstack(result["trajectories"])
+            return result
 
-    def log_metrics(step, metrics):
-        if ev.metric in metrics and step in (0, 1, n):  # an evaluation's record, not the run's summary
-            share = near_zero_share(visited["states"], practised.basis, agent.inputs, gamma)
-            metrics = {**metrics, **share}
-            if step == 1:
-                metrics["near_zero_share_first"] = share["near_zero_share"]
-            if step == n:
-                metrics["near_zero_share_last"] = share["near_zero_share"]
-        run.log_metrics(step, metrics)
+        agent.evaluate = recording
 
-    with tqdm(total=n, desc=f"{cfg.figure} {cfg.arm} seed={cfg.seed}", leave=False, disable=None) as bar:
-        run_fitted_q(agent, n, starts, ev.max_steps, log_metrics, ev.metric, progress=bar)
-    run.log_metrics(n, {"final_n_active_rv": float(agent.target.n_active()), "final_n_basis": float(len(practised.basis))})
-    run.log_model("target", agent.model)
-    run.log_npz("evaluation", start_seeds=starts, bounds=np.asarray(agent.inputs.bounds),
-                action_values=agent.inputs.action_values)
+        def log_metrics(step, metrics):
+            if cfg.evaluation.metric in metrics and step in (0, 1, n):  # an evaluation's record, not the summary
+                share = near_zero_share(visited["states"], practised.basis, agent.inputs, float(cfg.fa.gamma))
+                metrics = {**metrics, **share}
+                if step == 1:
+                    metrics["near_zero_share_first"] = share["near_zero_share"]
+                if step == n:
+                    metrics["near_zero_share_last"] = share["near_zero_share"]
+            log_fn(step, metrics)
+
+        return log_metrics
+
+    run_frvm_rl_job(cfg, run, practice_metrics=crashes, observe=observe)
 
 
 # --------------------------------------------------------------------------------------
 # The report
 # --------------------------------------------------------------------------------------
-def final_returns(curve_values: np.ndarray, end: int = END) -> np.ndarray:
-    """Each run's (row's) mean return over its last ``end`` minibatches (column 0 is step 0)."""
-    values = np.asarray(curve_values, dtype=float)[:, 1:]
-    return values[:, -min(end, values.shape[1]):].mean(axis=1)
-
-
 def _scalar(runs, arm: str, name: str):
     frame = runs.of_arm(arm)
     key = f"metrics.{name}"
@@ -254,27 +232,6 @@ def evidence_notes(runs) -> str:
     return "\n".join(rows)
 
 
-def practice_line(runs, arm: str) -> str:
-    """A Markdown line on the practice of ``arm``'s runs: L, the basis sizes, the RVs over the
-    state dimensions, the share of the per-dimension fits stopped by the iteration cap, and the
-    bases still active (|w| > 1e-5) after RL."""
-    n_basis = _scalar(runs, arm, "practice_n_basis")
-    if n_basis is None or np.all(np.isnan(n_basis)):
-        return ""
-    frame = runs.of_arm(arm)
-    dims = [c for c in frame.columns if c.startswith("metrics.practice_converged_") and frame[c].notna().all()]
-    converged = frame[dims].to_numpy(float) if dims else np.zeros((len(frame), 0))
-    active = _scalar(runs, arm, "final_n_active_rv")
-    return (f"- Practice on {LABELS[arm]} ({len(n_basis)} runs; L = {runs.param('agent.practice.n_samples', arm)} "
-            f"random-action samples, targets `{runs.param('agent.practice.target', arm)}`, γ_k = "
-            f"{runs.param('agent.practice.gamma', arm)}): fixed basis of {n_basis.mean():.1f} bases (runs "
-            f"{n_basis.min():.0f}–{n_basis.max():.0f}; {np.mean(_scalar(runs, arm, 'practice_n_rv_sum')):.1f} RVs over "
-            f"the {len(dims)} state dimensions before de-duplication; "
-            f"{100 * (1 - converged.mean()) if converged.size else 0:.0f}% of the fits stopped by the "
-            f"{runs.param('agent.practice.max_iter', arm)}-iteration cap)"
-            + (f"; active bases (|w| > 1e-5) after RL {np.mean(active):.1f}" if active is not None else "") + ".")
-
-
 def report(runs):
     import matplotlib.pyplot as plt
 
@@ -296,7 +253,7 @@ def report(runs):
     fig.tight_layout()
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
     notes = ["## These runs", "", evidence_notes(runs)]
-    notes += [practice_line(runs, arm) for arm in ARMS]
+    notes += [practice_summary(runs, arm, label=LABELS[arm]) for arm in ARMS]
     notes.append(protocol_line(runs, curves))
     paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
     return Rendered(figure=fig, data=data, claims=claims(curves), notes="\n".join(n for n in notes if n is not None),
@@ -321,7 +278,7 @@ def claims(curves):
     statement = "fRVM-RL with random practice fails to learn LunarLander and CarRacing: its bases miss the rewarding states"
     if not all(a in curves for a in ARMS):
         return [Claim("C-6.6-box2d-limits", statement, "needs the lunar_lander and car_racing arms")]
-    finals = {a: final_returns(curves[a][1]) for a in ARMS}
+    finals = {a: per_run_level(curves[a][1], curves[a][1].shape[1] - 1, END) for a in ARMS}
     ends = {a: min(END, curves[a][1].shape[1] - 1) for a in ARMS}
     ll, cr = LEARNED["lunar_lander"], LEARNED["car_racing"]
     # "without strategic practice sampling, it gathers samples without any positive bases around the

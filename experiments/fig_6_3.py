@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import logging
 import warnings
+from typing import Optional
 
 import numpy as np
 from hydra.utils import instantiate
@@ -47,6 +48,7 @@ END = 10     # minibatches: a curve's final level is its mean over the last END
 WINDOW = 10  # minibatches: a curve has reached a level at m when its mean over m .. m + WINDOW − 1 has
 TOL = 0.1    # "converges to good performance": within 10% of the worse arm's final level
 START = 5    # minibatches: "the starting points of the curves" are minibatches 1 .. START
+MAX_LISTED_DIMS = 8  # practice_summary lists each state dimension's diagnostics up to this many
 RV_RANGE = (12, 18)  # "10 repetitions ... different numbers of RVs, ranging from 12 to 18"
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
@@ -146,15 +148,20 @@ def log_practice_npz(run, practised) -> None:
                 next_states=practised.samples.next_states, targets=practised.targets)
 
 
-def run_frvm_rl_job(cfg: DictConfig, run) -> None:
+def run_frvm_rl_job(cfg: DictConfig, run, practice_metrics=None, observe=None) -> None:
     """Practice, then fRVM-RL for ``agent.n_minibatches`` with greedy evaluation after each
     (:func:`sbrl.agents.fitted_q.run_fitted_q`); logs the practice diagnostics (step 0), the
-    learning curve, the final active bases, the practised basis and the final target FA."""
+    learning curve, the final active bases, the practised basis and the final target FA.
+
+    Two hooks let an experiment add its own evidence (box2d-practice): ``practice_metrics(cfg,
+    practised)`` returns more step-0 metrics; ``observe(agent, practised, log_metrics, n)``
+    may wrap the agent (e.g. keep its evaluations' trajectories) and returns the function
+    that logs each minibatch's metrics."""
     from sbrl.agents.common import fixed_start_states
     from sbrl.agents.fitted_q import run_fitted_q
 
     practised, extra = practise_for(cfg)
-    metrics = {**practised.metrics(), **extra}
+    metrics = {**practised.metrics(), **extra, **(practice_metrics(cfg, practised) if practice_metrics else {})}
     run.log_metrics(0, metrics)
     log.info("practice: %d samples, %d bases (RVs per dimension %s)", len(practised.samples),
              len(practised.basis), [int(o["n_rv"]) for o in practised.outputs])
@@ -163,10 +170,12 @@ def run_frvm_rl_job(cfg: DictConfig, run) -> None:
     ev = cfg.evaluation
     starts = fixed_start_states(cfg.env, ev.n_start_states, seed=ev.start_seed)
     n = int(cfg.agent.n_minibatches)
+    log_metrics = observe(agent, practised, run.log_metrics, n) if observe else run.log_metrics
     with tqdm(total=n, desc=f"{cfg.figure} {cfg.arm} seed={cfg.seed}", leave=False, disable=None) as bar:
-        run_fitted_q(agent, n, starts, ev.max_steps, run.log_metrics, ev.metric, progress=bar)
+        run_fitted_q(agent, n, starts, ev.max_steps, log_metrics, ev.metric, progress=bar)
     run.log_metrics(n, {"final_n_active_rv": float(agent.target.n_active()), "final_n_basis": float(len(practised.basis))})
     run.log_model("target", agent.model)
+    # start_states: the evaluation's start states, or its reset seeds for an env with seeded starts
     run.log_npz("evaluation", start_states=starts, bounds=np.asarray(agent.inputs.bounds),
                 action_values=agent.inputs.action_values)
 
@@ -200,7 +209,7 @@ def final_level(curve, end: int = END) -> float:
     return float(values[-min(end, len(values)):].mean())
 
 
-def practice_summary(runs, arm: str = "frvm") -> str:
+def practice_summary(runs, arm: str = "frvm", label: Optional[str] = None) -> str:
     """The practice diagnostics of the runs of ``arm`` (their step-0 ``practice_*`` metrics),
     as Markdown lines: basis sizes, RVs per state dimension, the fits' RMSE, variances and log
     evidence, the shares inside the env's bounds, and the active bases at the end."""
@@ -212,13 +221,19 @@ def practice_summary(runs, arm: str = "frvm") -> str:
         key = f"metrics.{name}"
         return frame[key].to_numpy(float) if key in frame else None
 
-    dims = sorted({int(c.rsplit("_", 1)[-1]) for c in frame.columns if c.startswith("metrics.practice_rmse_")})
+    # the state dimensions of this arm's env (another arm's env may have more: NaN here)
+    dims = sorted({int(c.rsplit("_", 1)[-1]) for c in frame.columns
+                   if c.startswith("metrics.practice_rmse_") and frame[c].notna().any()})
     n_basis = col("practice_n_basis")
-    rows = [f"- Practice ({LABELS.get(arm, arm)}, {len(frame)} runs; L = {runs.param('agent.practice.n_samples', arm)} "
+    rows = [f"- Practice ({label or LABELS.get(arm, arm)}, {len(frame)} runs; L = {runs.param('agent.practice.n_samples', arm)} "
             f"{runs.param('agent.practice.mode', arm)} samples, targets `{runs.param('agent.practice.target', arm)}`, "
             f"γ_k = {runs.param('agent.practice.gamma', arm)}): fixed basis of {n_basis.mean():.1f} bases "
             f"(runs {n_basis.min():.0f}–{n_basis.max():.0f}; {col('practice_n_rv_sum').mean():.1f} RVs over the "
             f"{len(dims)} state dimensions before de-duplication)."]
+    if len(dims) > MAX_LISTED_DIMS:  # CarRacing's 144 pixel features: the per-dimension rows stay in MLflow
+        rows.append(f"  - per state dimension: the {len(dims)} dimensions' diagnostics are the runs' "
+                    f"`practice_*_<d>` metrics in MLflow (not listed)")
+        dims = []
     for d in dims:
         parts = []
         for name, label in (("n_rv", "RVs"), ("rmse", "RMSE"), ("target_var", "var(z)"), ("noise_var", "1/β"),
