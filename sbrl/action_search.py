@@ -53,8 +53,9 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from sbrl.optim.scg import scg_batch
+from sbrl.action_objectives import ascend_compiled, compiled_objective, q_values
 from sbrl.fa.blended import expansion_gradient
+from sbrl.optim.scg import scg_batch
 from sbrl.kernels import Kernel
 from sbrl.policies import EpsilonGreedy
 
@@ -299,6 +300,12 @@ class GradientSearch(ActionSearch):
         choice (eq. 5.2) when the FA has relevance vectors, else the given ``start``;
         ``"previous"``, the given ``start`` (the agent passes the previous step's action, as in
         Lee & Anderson's search, ref. [57]). Without either: the centre of the box.
+    compiled : bool, default=True
+        Run each search by the compiled SCG on the compiled Q(s_t, ·) of
+        :mod:`sbrl.action_objectives` where the FA has one (the one RVM or a fitted RVM with
+        an RBF or state × action product kernel, the network); False, or any other FA: numpy
+        (:func:`sbrl.optim.scg.scg_batch` on the FA's ``predict`` and input gradient). The two
+        agree to rounding; the compiled one is some 50× faster per action.
 
     The box. SCG is unconstrained, so it optimises u ∈ ℝ^dim(a) with the bounded
     reparameterisation a(u) = low + (high − low) · (1 + sin u)/2, which lies in the box for
@@ -313,7 +320,8 @@ class GradientSearch(ActionSearch):
     #: how far a start on a face of the box is moved inwards (fraction of the width)
     FACE_MARGIN = 1e-6
 
-    def __init__(self, box: Optional[ActionBox] = None, max_iter: int = 20, start: str = "best_rv"):
+    def __init__(self, box: Optional[ActionBox] = None, max_iter: int = 20, start: str = "best_rv",
+                 compiled: bool = True):
         super().__init__(box)
         if start not in ("best_rv", "previous"):
             raise ValueError(f"start must be 'best_rv' or 'previous' (got {start!r})")
@@ -321,6 +329,7 @@ class GradientSearch(ActionSearch):
             raise ValueError(f"max_iter must be a non-negative integer (got {max_iter!r})")
         self.max_iter = int(max_iter)
         self.start = start
+        self.compiled = bool(compiled)
         self._rv = RVSampling()
 
     def _start(self, q_fa, state, start) -> np.ndarray:
@@ -335,8 +344,44 @@ class GradientSearch(ActionSearch):
     def ascend(self, q_fa, state: np.ndarray, a0: np.ndarray) -> SearchResult:
         """SCG ascent of Q(s, a(u)) from a0 (see the class docstring for a(u))."""
         state = np.asarray(state, dtype=float).ravel()
-        A, q = self._ascend(q_fa, state[None], np.asarray(a0, dtype=float).reshape(1, -1), q_action_gradient)
+        A0 = np.asarray(a0, dtype=float).reshape(1, -1)
+        objective = self._objective(q_fa, state)
+        if objective is not None:
+            A, q = self._ascend_compiled(q_fa, state, A0, objective)
+        else:
+            A, q = self._ascend(q_fa, state[None], A0, q_action_gradient)
         return SearchResult(A[0], float(q[0]))
+
+    def ascend_starts(self, q_fa, state: np.ndarray, A0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`ascend` from every row of A0 (k, dim(a)) at the one state: ``(A, q)``."""
+        state = np.asarray(state, dtype=float).ravel()
+        A0 = np.asarray(A0, dtype=float).reshape(-1, self._box().dim)
+        objective = self._objective(q_fa, state)
+        if objective is not None:
+            return self._ascend_compiled(q_fa, state, A0, objective)
+        results = [self.ascend(q_fa, state, a0) for a0 in A0]
+        return np.array([r.action for r in results]).reshape(A0.shape), np.array([r.q for r in results])
+
+    def _objective(self, q_fa, state):
+        """The compiled objective at ``state`` (:mod:`sbrl.action_objectives`), or None: not
+        ``compiled``, or an FA / kernel without one (the numpy path)."""
+        return compiled_objective(q_fa, state, self._box()) if self.compiled else None
+
+    def _ascend_compiled(self, q_fa, state, A0, objective) -> tuple[np.ndarray, np.ndarray]:
+        """The ascents from A0's rows by the compiled SCG, each result the better of its end
+        point and its start (:func:`sbrl.action_objectives.ascend_compiled`)."""
+        return ascend_compiled(objective, A0, self.max_iter, self.FACE_MARGIN)
+
+    def _u_of(self, A0: np.ndarray) -> np.ndarray:
+        """u with a(u) = A0 (a start on a face moved inwards by FACE_MARGIN of the width)."""
+        box = self._box()
+        Z0 = 2.0 * (A0 - box.low) / (box.high - box.low) - 1.0
+        return np.arcsin(np.clip(Z0, -1.0 + 2 * self.FACE_MARGIN, 1.0 - 2 * self.FACE_MARGIN))
+
+    def _action_of(self, U: np.ndarray) -> np.ndarray:
+        """a(u) = low + (high − low)(1 + sin u)/2, clipped to the box against rounding."""
+        box = self._box()
+        return np.clip(box.low + (box.high - box.low) * (1.0 + np.sin(U)) / 2.0, box.low, box.high)
 
     def search_batch(self, q_fa, states, starts=None) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`search` for every row of ``states`` at once — ``(actions (n, dim(a)),
@@ -366,29 +411,41 @@ class GradientSearch(ActionSearch):
     BATCH = 8192
 
     def ascend_batch(self, q_fa, states: np.ndarray, A0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`ascend` from A0[i] at states[i] for every row, in lockstep: ``(A, q)``."""
+        """:meth:`ascend` from A0[i] at states[i] for every row: ``(A, q)``. Per state by the
+        compiled SCG where the FA has a compiled objective, else one lockstep numpy SCG."""
+        A, q = self.ascend_grouped(q_fa, states, A0[:, None, :])
+        return A[:, 0], q[:, 0]
+
+    def ascend_grouped(self, q_fa, states: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`ascend` from each S[i, j] (n, k, dim(a)) at states[i]: ``(A (n, k, dim(a)),
+        q (n, k))``; compiled, one state's k ascents per call (its objective built once), or
+        all n·k in one lockstep numpy SCG."""
+        n, k, da = S.shape
+        if n and self._objective(q_fa, states[0]) is not None:
+            A, q = np.empty(S.shape), np.empty((n, k))
+            for i in range(n):
+                A[i], q[i] = self._ascend_compiled(q_fa, states[i], S[i], self._objective(q_fa, states[i]))
+            return A, q
+        states, A0 = np.repeat(states, k, axis=0), S.reshape(n * k, da)
         A, q = np.empty(A0.shape), np.empty(len(A0))
         for i in range(0, len(A0), self.BATCH):
             rows = slice(i, i + self.BATCH)
             A[rows], q[rows] = self._ascend(q_fa, states[rows], A0[rows], q_action_gradient_rows)
-        return A, q
+        return A.reshape(n, k, da), q.reshape(n, k)
 
     def _ascend(self, q_fa, states: np.ndarray, A0: np.ndarray, gradient) -> tuple[np.ndarray, np.ndarray]:
         """SCG ascents of Q(s_i, a(u)) from A0[i], one per row, by one :func:`scg_batch`;
         ``gradient(q_fa, X, dim(a))``: ∂Q/∂a at the rows X. Each ascent's result is the
         better of its end point and its start."""
         box = self._box()
-        lo, width = box.low, box.high - box.low
+        width = box.high - box.low
         ds, da = states.shape[1], box.dim
         A0 = np.clip(A0, box.low, box.high)
-
-        def action(U):
-            return np.clip(lo + width * (1.0 + np.sin(U)) / 2.0, box.low, box.high)
 
         def rows(U, idx):  # [s_i, a(u_i)] for the problems idx
             X = np.empty((len(idx), ds + da))
             X[:, :ds] = states[idx]
-            X[:, ds:] = action(U)
+            X[:, ds:] = self._action_of(U)
             return X
 
         def neg_q(U, idx):  # SCG minimises
@@ -397,9 +454,8 @@ class GradientSearch(ActionSearch):
         def neg_grad(U, idx):  # chain rule through a(u)
             return -gradient(q_fa, rows(U, idx), da) * width * np.cos(U) / 2.0
 
-        Z0 = np.clip(2.0 * (A0 - lo) / width - 1.0, -1.0 + 2 * self.FACE_MARGIN, 1.0 - 2 * self.FACE_MARGIN)
-        res = scg_batch(neg_q, neg_grad, np.arcsin(Z0), max_iter=self.max_iter)
-        A_end, q_end = action(res.x), -res.f
+        res = scg_batch(neg_q, neg_grad, self._u_of(A0), max_iter=self.max_iter)
+        A_end, q_end = self._action_of(res.x), -res.f
         q0 = q_predict(q_fa, _pair_rows(states, A0))
         start = q0 >= q_end
         return np.where(start[:, None], A0, A_end), np.where(start, q0, q_end)
@@ -414,41 +470,52 @@ class RVStartedGradientSearch(GradientSearch):
     :class:`GradientSearch` from the given start (or the box centre).
     """
 
-    def __init__(self, box: Optional[ActionBox] = None, max_iter: int = 20, max_starts: Optional[int] = None):
-        super().__init__(box, max_iter=max_iter, start="previous")
+    def __init__(self, box: Optional[ActionBox] = None, max_iter: int = 20, max_starts: Optional[int] = None,
+                 compiled: bool = True):
+        super().__init__(box, max_iter=max_iter, start="previous", compiled=compiled)
         if max_starts is not None and (int(max_starts) != max_starts or max_starts < 1):
             raise ValueError(f"max_starts must be a positive integer or None (got {max_starts!r})")
         self.max_starts = None if max_starts is None else int(max_starts)
 
-    def _search(self, q_fa, state, start) -> SearchResult:
+    def _starts(self, q_fa, state, start, objective) -> np.ndarray:
+        """The starts at one state (k, dim(a)): the (best ``max_starts``) RV actions, ranked
+        by Q(state, ·) — the compiled objective's where there is one, else ``predict`` — then
+        the given start; the box centre if there is neither."""
         starts = np.zeros((0, self._box().dim))
         if getattr(q_fa, "relevance_vectors_", None) is not None:
             self._rv.box = self.box
             starts = self._rv.candidates(q_fa)
             if self.max_starts is not None and len(starts) > self.max_starts:
-                q = q_predict(q_fa, _rows(state, starts))
+                q = q_values(objective, starts) if objective is not None else q_predict(q_fa, _rows(state, starts))
                 starts = starts[np.argsort(-q, kind="stable")[: self.max_starts]]
         if start is not None:
             starts = np.vstack([starts, start[None]])
-        if len(starts) == 0:
-            starts = self._box().centre[None]
-        best = None
-        for a0 in starts:
-            r = self.ascend(q_fa, state, a0)
-            if best is None or r.q > best.q:
-                best = r
-        return best
+        return self._box().centre[None] if len(starts) == 0 else starts
+
+    def _search(self, q_fa, state, start) -> SearchResult:
+        objective = self._objective(q_fa, state)
+        starts = self._starts(q_fa, state, start, objective)
+        if objective is not None:
+            A, q = self._ascend_compiled(q_fa, state, starts, objective)
+        else:
+            A, q = self.ascend_starts(q_fa, state, starts)
+        best = int(np.argmax(q))  # the first on ties
+        return SearchResult(A[best], float(q[best]))
 
     def search_batch(self, q_fa, states, starts=None) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`search` for every state at once: all k ascents of all n states (the same k
-        starts per state as :meth:`_search` picks) in one lockstep SCG, the best per state
-        (the first on ties, as :meth:`_search` keeps it)."""
+        """:meth:`search` for every state at once, the best of each state's k ascents (the
+        first on ties, as :meth:`_search` keeps it): per state by the compiled search where
+        the FA has a compiled objective, else all k ascents of all n states (the same starts
+        as :meth:`_search` picks) in one lockstep numpy SCG."""
         box = self._box()
         states, starts = _states_starts(states, starts, box)
         n = len(states)
         if not _has_bases(q_fa):
             A = np.tile(box.centre, (n, 1))
             return A, q_predict(q_fa, _pair_rows(states, A))
+        if self._objective(q_fa, states[0]) is not None:
+            results = [self._search(q_fa, s, None if starts is None else starts[i]) for i, s in enumerate(states)]
+            return np.array([r.action for r in results]), np.array([r.q for r in results])
         S = np.zeros((n, 0, box.dim))  # S[i]: the starts of state i
         if getattr(q_fa, "relevance_vectors_", None) is not None:
             self._rv.box = self.box
@@ -462,9 +529,7 @@ class RVStartedGradientSearch(GradientSearch):
             S = np.concatenate([S, starts[:, None, :]], axis=1)
         if S.shape[1] == 0:
             S = np.broadcast_to(box.centre, (n, 1, box.dim))
-        k = S.shape[1]
-        A, q = self.ascend_batch(q_fa, np.repeat(states, k, axis=0), S.reshape(n * k, box.dim))
-        A, q = A.reshape(n, k, box.dim), q.reshape(n, k)
+        A, q = self.ascend_grouped(q_fa, states, np.ascontiguousarray(S))
         best = np.argmax(q, axis=1)
         return A[np.arange(n), best], q[np.arange(n), best]
 

@@ -326,3 +326,74 @@ def test_lockstep_max_q_of_an_empty_model_is_the_constant():
         A, values = search.search_batch(None, np.zeros((3, DS)))
         np.testing.assert_array_equal(A, np.tile(BOX.centre, (3, 1)))
         assert np.all(values == 0.0)
+
+
+# ----- the compiled objective and search (sbrl.action_objectives) ----------------------------------------
+def _deep_network():
+    rng = np.random.default_rng(30)
+    X = np.hstack([rng.uniform(-1, 1, (60, DS)), rng.uniform(0, 1, (60, DA))])
+    return MLPQNetwork(hidden=(6, 5), scg_iterations=30, random_state=2,
+                       bounds=(S_BOUNDS[0] + A_BOUNDS[0], S_BOUNDS[1] + A_BOUNDS[1])).fit(X, np.cos(3 * X[:, DS]))
+
+
+COMPILED_FAS = {"blended_rbf": lambda: random_model(rbf_kernel(), n=12, seed=31),
+                "blended_product": lambda: random_model(product_kernel(), n=12, seed=32),
+                "blended_raw_rbf": lambda: random_model(RBFKernel(0.7), n=12, seed=33),
+                "fitted_rvm": _fitted_rvm, "network": _network, "deep_network": _deep_network}
+
+
+@pytest.mark.parametrize("fa", sorted(COMPILED_FAS))
+def test_compiled_objective_is_minus_q_and_its_u_gradient(fa):
+    """f(u) = −Q(s, a(u)) by the FA's predict and g(u) = −∂Q/∂a ⊙ ∂a/∂u by its input
+    gradient, to rounding, at random states and u (faces included)."""
+    from sbrl.action_objectives import compiled_objective
+
+    q = COMPILED_FAS[fa]()
+    rng = np.random.default_rng(34)
+    search = GradientSearch(BOX)
+    for _ in range(5):
+        s, u = rng.uniform(-1, 1, DS), rng.uniform(-2, 2, DA)
+        u[0] = np.pi / 2  # a = high exactly
+        obj = compiled_objective(q, s, BOX)
+        assert obj is not None
+        a = search._action_of(u[None])[0]
+        x = np.concatenate([s, a])[None]
+        assert obj.f(u, obj.params) == pytest.approx(-q_predict(q, x)[0], rel=1e-12, abs=1e-14)
+        du = (BOX.high - BOX.low) * np.cos(u) / 2.0
+        np.testing.assert_allclose(obj.g(u, obj.params), -q_action_gradient(q, x, DA)[0] * du, rtol=1e-9, atol=1e-13)
+
+
+def test_no_compiled_objective_for_an_unknown_fa_or_kernel():
+    from sbrl.action_objectives import compiled_objective
+
+    wrapped = RowWise(random_model(rbf_kernel(), n=5, seed=35))
+    assert compiled_objective(wrapped, np.zeros(DS), BOX) is None
+    assert compiled_objective(BlendedRVM(rbf_kernel(), DS + DA), np.zeros(DS), BOX) is None  # no bases
+    # a product kernel whose action factor also sees a state column
+    mixed = ProductKernel([RBFKernel(0.3, bounds=S_BOUNDS), RBFKernel(0.8)], dims=[[0, 1], [1, 2, 3, 4]])
+    assert compiled_objective(random_model(mixed, n=5, seed=36), np.zeros(DS), BOX) is None
+
+
+@pytest.mark.parametrize("fa", sorted(COMPILED_FAS))
+def test_compiled_search_agrees_with_the_numpy_search(fa):
+    """The compiled and numpy searches are the same ascent to rounding: equal Q where both
+    start near a maximum (the best RV action); from an arbitrary start both are valid ascents
+    (in the box, never below the start), equal to 1e-6 (rounding magnified by SCG's
+    finite-difference curvature, as in the lockstep test above)."""
+    q = COMPILED_FAS[fa]()
+    rng = np.random.default_rng(37)
+    S, starts = rng.uniform(-1, 1, (12, DS)), rng.uniform(0, 1, (12, DA))
+    for fast, slow in [(GradientSearch(BOX), GradientSearch(BOX, compiled=False)),
+                       (GradientSearch(BOX, start="previous"), GradientSearch(BOX, start="previous", compiled=False)),
+                       (RVStartedGradientSearch(BOX, max_starts=3), RVStartedGradientSearch(BOX, max_starts=3, compiled=False))]:
+        a = [fast.search(q, s, None, starts[i]) for i, s in enumerate(S)]
+        b = [slow.search(q, s, None, starts[i]) for i, s in enumerate(S)]
+        qa, qb = np.array([r.q for r in a]), np.array([r.q for r in b])
+        assert all(BOX.contains(r.action) for r in a)
+        np.testing.assert_allclose(qa, q_predict(q, np.hstack([S, [r.action for r in a]])), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(qa, qb, rtol=1e-6, atol=1e-9)
+        if fast.start == "previous" and not isinstance(fast, RVStartedGradientSearch):
+            assert np.all(qa >= q_predict(q, np.hstack([S, starts])))
+        A, values = fast.search_batch(q, S, starts)  # the Bellman max: the same per-state searches
+        np.testing.assert_array_equal(values, qa)
+        np.testing.assert_array_equal(A, [r.action for r in a])

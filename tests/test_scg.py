@@ -130,3 +130,38 @@ def test_scg_batch_needs_a_2d_start():
     f, g = _rosenbrock()
     with pytest.raises(ValueError, match="2-D"):
         scg_batch(lambda X, r: f(X), lambda X, r: g(X), np.zeros(2))
+
+
+# ----- scg_compiled: one problem, compiled -------------------------------------------------------------
+from numba import njit  # noqa: E402
+
+from sbrl.optim.scg import BETA_INIT, SIGMA0, scg_compiled  # noqa: E402
+
+
+@njit
+def _wavy_f(x, p):
+    A, b = p
+    return 0.5 * np.dot(x, np.dot(A, x)) - np.dot(b, x) + np.sum(np.sin(3 * x))
+
+
+@njit
+def _wavy_g(x, p):
+    A, b = p
+    return np.dot(A, x) - b + 3 * np.cos(3 * x)
+
+
+@pytest.mark.parametrize("max_iter", [0, 3, 20, 200])
+def test_scg_compiled_follows_scg(max_iter):
+    """The compiled loop is scg's iteration: the same end points, values and iteration counts
+    to rounding on problems with rejected steps, restarts and every stopping rule."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        M = rng.normal(size=(4, 4))
+        A, b, x0 = M @ M.T + 0.1 * np.eye(4), rng.normal(size=4), rng.normal(size=4)
+        ref = scg(lambda x: _wavy_f(x, (A, b)), lambda x: _wavy_g(x, (A, b)), x0, max_iter=max_iter)
+        x, fx, n_iter, converged = scg_compiled(_wavy_f, _wavy_g, x0, (A, b), max_iter, 1e-8, 1e-8, SIGMA0, BETA_INIT)
+        np.testing.assert_allclose(x, ref.x, rtol=1e-7, atol=1e-9)
+        assert fx == pytest.approx(ref.f, rel=1e-10, abs=1e-12)
+        assert fx <= _wavy_f(x0, (A, b))
+        if max_iter < 200:  # a short run: the same steps, so the same count
+            assert (n_iter, converged) == (ref.n_iter, ref.converged)

@@ -8,5 +8,7 @@
 # Primary: no bias (fa.bias false in the RVM arms of fig-5.5), the reading under which the
 # described stage happens. This reading: the bias of section 5.1.2 (fa.bias true).
 reading: rvm_bias
-reading_when: {agent.kind: replay_rvm}
+# Only for the RV-sampling arm: the C-5.5 claims judge it (the rv_gradient arm of section 5.4's
+# proposal enters no claim, so this reading of it would cost 20 min of the sweep for nothing).
+reading_when: {agent.kind: replay_rvm, agent.search: rv_sampling}
 reading_sets: {fa.bias: true}

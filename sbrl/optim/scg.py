@@ -46,8 +46,9 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+from numba import njit
 
-__all__ = ["SCGResult", "scg", "SCGBatchResult", "scg_batch"]
+__all__ = ["SCGResult", "scg", "SCGBatchResult", "scg_batch", "scg_compiled"]
 
 # Defaults used by Netlab and by Anderson's Python port of Møller's SCG.
 SIGMA0 = 1.0e-6  # finite-difference step for the curvature estimate (Møller's σ)
@@ -340,3 +341,81 @@ def scg_batch(
             d[pr] = gamma[:, None] * d[pr] - g_new[pr]
 
     return SCGBatchResult(x, f_old, n_iter, n_fev, n_gev, converged, history, message, n_calls)
+
+
+# ----- one problem, compiled ---------------------------------------------------------------------------
+@njit
+def scg_compiled(f, g, x0, args, max_iter, x_tol, f_tol, sigma0, beta):
+    """:func:`scg` for one problem, compiled by numba, for an objective that is compiled too.
+
+    ``f(x, args) -> float`` and ``g(x, args) -> (d,)`` are numba functions (first-class
+    function arguments: numba compiles this loop once per pair in each process, and cannot
+    cache it on disk); ``args`` is any tuple they read. Returns ``(x, f(x), n_iter,
+    converged)``. The iteration is :func:`scg_batch`'s for one row, branch for branch and in
+    the same order (Møller's steps as in the module docstring); the inner products are numba's
+    ``np.dot``, so the results equal :func:`scg`'s to rounding (tests/test_scg.py). Arguments
+    are not checked here (:func:`_check_args` is the caller's).
+
+    Why a second copy of the loop: gradient action search (:mod:`sbrl.action_search`) runs
+    one small SCG per greedy action — about 40 evaluations of a 30-variable function — and
+    Python's per-operation overhead in :func:`scg_batch` is some 50× that arithmetic.
+    """
+    x = x0.copy()
+    n_vars = x.shape[0]
+    f_old = f(x, args)
+    g_new = g(x, args)
+    if n_vars == 0 or max_iter == 0:
+        return x, f_old, 0, False
+    g_old = g_new.copy()
+    d = -g_new
+    success = True
+    n_success = 0
+    beta = min(max(beta, BETA_MIN), BETA_MAX)
+    eps = np.finfo(np.float64).eps
+    mu = kappa = theta = 0.0
+    n_iter = 0
+    for _ in range(max_iter):
+        n_iter += 1
+        if success:  # curvature along d (Møller step 2)
+            mu = np.dot(d, g_new)
+            if mu >= 0.0:  # lost descent: restart with steepest descent
+                d = -g_new
+                mu = np.dot(d, g_new)
+            kappa = np.dot(d, d)
+            if kappa < eps:  # search direction vanished
+                return x, f_old, n_iter - 1, True
+            sigma = sigma0 / np.sqrt(kappa)
+            g_plus = g(x + sigma * d, args)
+            theta = np.dot(d, g_plus - g_new) / sigma
+        delta = theta + beta * kappa  # Møller step 3, made positive (step 4)
+        if delta <= 0.0:
+            delta = beta * kappa
+            beta = beta - theta / kappa
+        alpha = -mu / delta  # step 5
+        step = alpha * d
+        x_new = x + step
+        f_new = f(x_new, args)
+        Delta = 2.0 * (f_new - f_old) / (alpha * mu)  # step 6
+        success = Delta >= 0.0 and np.isfinite(f_new)
+        if success:
+            n_success += 1
+            f_change = f_new - f_old
+            x = x_new
+            f_old = f_new
+            if np.max(np.abs(step)) < x_tol and abs(f_change) < f_tol:
+                return x, f_old, n_iter, True
+            g_old = g_new
+            g_new = g(x, args)
+            if np.dot(g_new, g_new) == 0.0:  # gradient vanished
+                return x, f_old, n_iter, True
+        if Delta < 0.25:  # steps 7-8
+            beta = min(4.0 * beta, BETA_MAX)
+        elif Delta > 0.75:
+            beta = max(0.5 * beta, BETA_MIN)
+        if n_success == n_vars:  # step 9: restart every n_vars successes, else Polak-Ribière
+            d = -g_new
+            n_success = 0
+        elif success:
+            gamma = np.dot(g_new - g_old, g_new) / (-mu)
+            d = gamma * d - g_new
+    return x, f_old, n_iter, False
