@@ -37,11 +37,12 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 from numba import njit
+from scipy.spatial.distance import cdist
 
 from sbrl.kernels import Kernel, ProductKernel, RBFKernel
 from sbrl.optim.scg import BETA_INIT, SIGMA0, scg_compiled
 
-__all__ = ["CompiledObjective", "compiled_objective", "ascend_compiled", "q_values"]
+__all__ = ["CompiledObjective", "compiled_objective", "ascend_compiled", "q_values", "factorised_scores"]
 
 
 @njit(cache=True)
@@ -176,27 +177,39 @@ def _normalised(kernel: RBFKernel, rv: np.ndarray) -> np.ndarray:
     return _last_normalised[2]
 
 
-def _state_factor(kernel: Kernel, state, rv, ds: int):
-    """(k_rest (m,), the action factor's RBFKernel and its action columns' normalisation) when
-    the kernel factorises into an RBF over the action columns times a state part; else None."""
+class StateFactor(NamedTuple):
+    """k(x, x_n) = rest_n(s) · exp(−γ‖ã − ã_n‖²): the kernel split at the action columns."""
+
+    rest: np.ndarray       # (n_states, m): the state part (and any other factors) per state and basis
+    gamma: float           # γ of the action RBF
+    An: np.ndarray         # (m, dim(a)): the bases' normalised actions ã_n
+    centre: np.ndarray     # the action columns' standardisation ã = (a − centre) · inv_sigma
+    inv_sigma: np.ndarray
+
+
+def _state_factor(kernel: Kernel, states, rv, ds: int) -> Optional[StateFactor]:
+    """The split of ``kernel`` at the action columns (the last len − ds) for the rows of
+    ``states`` (n, ds) against the bases ``rv``: an RBF on [s, a] (it factorises over columns),
+    or a product kernel whose action factor is an RBF on exactly the action columns and whose
+    other factors see state columns only; else None."""
     n_in = rv.shape[1]
+    states = np.atleast_2d(np.asarray(states, dtype=float))
     if isinstance(kernel, RBFKernel):
         p = kernel.parts()
-        x = np.concatenate([state, np.zeros(n_in - ds)])[None]
-        Xs = kernel.normalise(x)[0, :ds]
+        Sn = kernel.normalise(np.hstack([states, np.zeros((len(states), n_in - ds))]))[:, :ds]
         Rn = _normalised(kernel, rv)
-        rest = np.exp(-p.gamma * ((Rn[:, :ds] - Xs) ** 2).sum(axis=1))
+        rest = np.exp(-p.gamma * cdist(Sn, Rn[:, :ds], "sqeuclidean"))
         centre = np.zeros(n_in - ds) if p.offset is None else p.offset[ds:]
         inv_sigma = np.ones(n_in - ds) if p.scale is None else p.scale[ds:]
-        return rest, p.gamma, Rn[:, ds:], centre, inv_sigma
+        return StateFactor(rest, p.gamma, Rn[:, ds:], centre, inv_sigma)
     if isinstance(kernel, ProductKernel):
         action_cols = np.arange(ds, n_in)
-        rest = np.ones(len(rv))
+        rest = np.ones((len(states), len(rv)))
         action = None
         for kern, cols in kernel._factors():
             idx = np.arange(n_in)[cols]
             if np.all(idx < ds):  # a state factor: fixed at s_t
-                rest = rest * kern(np.asarray(state)[idx][None], rv[:, idx])[0]
+                rest = rest * kern(states[:, idx], rv[:, idx])
             elif action is None and isinstance(kern, RBFKernel) and np.array_equal(idx, action_cols):
                 action = kern
             else:
@@ -204,11 +217,37 @@ def _state_factor(kernel: Kernel, state, rv, ds: int):
         if action is None:
             return None
         p = action.parts()
-        An = action.normalise(rv[:, ds:])
         centre = np.zeros(n_in - ds) if p.offset is None else p.offset
         inv_sigma = np.ones(n_in - ds) if p.scale is None else p.scale
-        return rest, p.gamma, An, centre, inv_sigma
+        return StateFactor(rest, p.gamma, action.normalise(rv[:, ds:]), centre, inv_sigma)
     return None
+
+
+_last_action_kernel = [None, None, None, None]  # (relevance vectors, kernel parts, candidates, K_a)
+
+
+def factorised_scores(q_fa, states, A: np.ndarray) -> Optional[np.ndarray]:
+    """Q(s_i, a_j) for every row of ``states`` (n, ds) and candidate action A[j], (n, m), by the
+    kernel's split at the action columns: Q(s, a_j) = b + Σ_n w_n rest_n(s) K_a[j, n] with the
+    candidates' action kernel K_a[j, n] = exp(−γ‖ã_j − ã_n‖²) computed once per model — RV
+    sampling's candidates are the model's own RV actions, fixed until the next fit. Per state
+    this is one state-kernel row and one (m × bases) product: "the continuous action search
+    cost [is lowered] to constant time" (§5.4). Equal to ``predict`` to rounding; None where
+    the FA or kernel does not split (then score by ``predict``)."""
+    parts = _expansion_parts(q_fa)
+    if parts is None or len(parts[1]) == 0:
+        return None
+    kernel, rv, w, b = parts
+    ds = rv.shape[1] - A.shape[1]
+    factor = _state_factor(kernel, states, rv, ds)
+    if factor is None:
+        return None
+    key = kernel.parts() if isinstance(kernel, RBFKernel) else kernel
+    cache = _last_action_kernel
+    if cache[0] is not rv or cache[1] is not key or cache[2] is not A:
+        An_c = (A - factor.centre) * factor.inv_sigma
+        cache[:] = [rv, key, A, np.exp(-factor.gamma * cdist(An_c, factor.An, "sqeuclidean"))]
+    return b + (factor.rest * w) @ cache[3].T
 
 
 def compiled_objective(q_fa, state: np.ndarray, box) -> Optional[CompiledObjective]:
@@ -236,13 +275,12 @@ def compiled_objective(q_fa, state: np.ndarray, box) -> Optional[CompiledObjecti
     if parts is None or len(parts[1]) == 0:
         return None
     kernel, rv, w, b = parts
-    factor = _state_factor(kernel, state, rv, ds)
+    factor = _state_factor(kernel, state[None], rv, ds)
     if factor is None:
         return None
-    rest, gamma, An, centre, inv_sigma = factor
-    params = (np.ascontiguousarray(w * rest), np.ascontiguousarray(An, dtype=float),
-              np.ascontiguousarray(centre, dtype=float), np.ascontiguousarray(inv_sigma, dtype=float),
-              float(gamma), b) + box_params
+    params = (np.ascontiguousarray(w * factor.rest[0]), np.ascontiguousarray(factor.An, dtype=float),
+              np.ascontiguousarray(factor.centre, dtype=float), np.ascontiguousarray(factor.inv_sigma, dtype=float),
+              float(factor.gamma), b) + box_params
     return CompiledObjective(_rbf_neg_q, _rbf_neg_grad, _rbf_q_at, params)
 
 

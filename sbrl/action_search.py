@@ -53,7 +53,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from sbrl.action_objectives import ascend_compiled, compiled_objective, q_values
+from sbrl.action_objectives import ascend_compiled, compiled_objective, factorised_scores, q_values
 from sbrl.fa.blended import expansion_gradient
 from sbrl.optim.scg import scg_batch
 from sbrl.kernels import Kernel
@@ -247,11 +247,24 @@ class RVSampling(ActionSearch):
     (:func:`rv_actions`, cached while the FA's ``relevance_vectors_`` array is the same object);
     all are scored by one ``predict`` call. Ties go to the first candidate (first RV). Needs an
     FA with ``relevance_vectors_`` (an RVM); an FA without bases gives a random action.
+
+    ``factorised=True`` scores them by the kernel's split at the action columns instead
+    (:func:`sbrl.action_objectives.factorised_scores`: the state-kernel row once, the
+    candidates' action kernel once per model), where the kernel splits (the RBF on [s, a], a
+    state × action product kernel): the same scores to rounding, at a cost that hardly grows
+    with the number of candidates. The default (False) is the arithmetic of the committed
+    chapter-5 runs (the rounding differs, and an RL run is chaotic in it).
     """
 
-    def __init__(self, box: Optional[ActionBox] = None):
+    def __init__(self, box: Optional[ActionBox] = None, factorised: bool = False):
         super().__init__(box)
+        self.factorised = bool(factorised)
         self._cache = (None, None)  # (relevance_vectors_ array, its candidate actions)
+
+    def _score(self, q_fa, states: np.ndarray, A: np.ndarray) -> np.ndarray:
+        """Q(s_i, a_j), (n, m): factorised where asked for and possible, else by ``predict``."""
+        scores = factorised_scores(q_fa, states, A) if self.factorised else None
+        return _scores(q_fa, states, A) if scores is None else scores
 
     def candidates(self, q_fa) -> np.ndarray:
         rv = getattr(q_fa, "relevance_vectors_", None)
@@ -263,7 +276,7 @@ class RVSampling(ActionSearch):
 
     def _search(self, q_fa, state, start) -> SearchResult:
         A = self.candidates(q_fa)
-        q = q_predict(q_fa, _rows(state, A))
+        q = self._score(q_fa, state[None], A)[0] if self.factorised else q_predict(q_fa, _rows(state, A))
         best = int(np.argmax(q))
         return SearchResult(A[best].copy(), float(q[best]))
 
@@ -275,6 +288,8 @@ class RVSampling(ActionSearch):
             centre = np.tile(self._box().centre, (len(states), 1))
             return q_predict(q_fa, np.hstack([states, centre]))
         A = self.candidates(q_fa)
+        if self.factorised:
+            return self._score(q_fa, states, A).max(axis=1)
         n, m = len(states), len(A)
         X = np.hstack([np.repeat(states, m, axis=0), np.tile(A, (n, 1))])
         return q_predict(q_fa, X).reshape(n, m).max(axis=1)
@@ -283,7 +298,7 @@ class RVSampling(ActionSearch):
         """RV sampling's action for every row of ``states`` ((n, dim(a))): the per-state
         argmax (first on ties) over the (n, m) scores."""
         A = self.candidates(q_fa)
-        return A[np.argmax(_scores(q_fa, states, A), axis=1)]
+        return A[np.argmax(self._score(q_fa, states, A), axis=1)]
 
 
 class GradientSearch(ActionSearch):

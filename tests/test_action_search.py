@@ -397,3 +397,21 @@ def test_compiled_search_agrees_with_the_numpy_search(fa):
         A, values = fast.search_batch(q, S, starts)  # the Bellman max: the same per-state searches
         np.testing.assert_array_equal(values, qa)
         np.testing.assert_array_equal(A, [r.action for r in a])
+
+
+@pytest.mark.parametrize("fa", ["blended_rbf", "blended_product", "blended_raw_rbf", "fitted_rvm"])
+def test_factorised_rv_sampling_is_rv_sampling(fa):
+    """Scores by the kernel's split at the action columns are predict's to rounding, so the
+    same actions and Bellman maxima; a kernel that does not split falls back to predict."""
+    q = COMPILED_FAS[fa]()
+    rng = np.random.default_rng(38)
+    S = rng.uniform(-1, 1, (15, DS))
+    plain, fast = RVSampling(BOX), RVSampling(BOX, factorised=True)
+    for s in S:
+        a, b = plain.search(q, s), fast.search(q, s)
+        np.testing.assert_array_equal(a.action, b.action)
+        assert b.q == pytest.approx(a.q, rel=1e-12, abs=1e-14)
+    np.testing.assert_allclose(fast.max_q(q, S), plain.max_q(q, S), rtol=1e-12, atol=1e-14)
+    mixed = ProductKernel([RBFKernel(0.3, bounds=S_BOUNDS), RBFKernel(0.8)], dims=[[0, 1], [1, 2, 3, 4]])
+    m = random_model(mixed, n=5, seed=39)
+    np.testing.assert_array_equal(fast.max_q(m, S), plain.max_q(m, S))
