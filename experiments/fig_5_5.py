@@ -156,7 +156,7 @@ def report(runs):
     from sbrl.report import Claim, Evidence, PaperNotes, Rendered
 
     keys = ["steps", "total_reward", "reached_goal", "n_rv", "n_rv_actions", "time_action_selection_per_step",
-            "time_fit", "accepted"]
+            "time_fit", "time_targets", "accepted"]
     history = runs.metric_history(keys)
     arms = [a for a in LABELS if a in set(history.arm)]
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))
@@ -202,13 +202,13 @@ def report(runs):
               f"(best run {final_steps.min():.0f})", evidence=reaches,
               note=f"steps per episode over the last {w}, per run: {', '.join(f'{x:.0f}' for x in final_steps)}"),
     ]
-    t_rv = per_run(history, "rv_sampling", "time_action_selection_per_step").mean(axis=1)
+    t_rv = selection_time(history, "rv_sampling", start)
     if "nn_gradient" in arms:
-        t_nn = per_run(history, "nn_gradient", "time_action_selection_per_step").mean(axis=1)
+        t_nn = selection_time(history, "nn_gradient", start)
         nn_steps = per_run(history, "nn_gradient", "steps")[:, -w:].mean(axis=1)
         cheap = Evidence(
-            statistic="each run's mean time per action selection; mean over NN gradient-search runs / mean over "
-                      "RV-sampling runs",
+            statistic=f"each run's median over episodes {start + 1}-{n_ep} of the time per action selection; mean "
+                      "over NN gradient-search runs / mean over RV-sampling runs",
             samples=(t_nn, t_rv), fn=lambda nn, rv: nn.mean() / rv.mean())
         claims.append(Claim(
             "C-5.5-cheap-search", "RV sampling selects actions far faster than NN gradient search, at comparable "
@@ -223,19 +223,31 @@ def report(runs):
     return Rendered(figure=fig, data=data, claims=claims, notes=arm_notes(history, arms), paper_notes=paper_notes)
 
 
+def selection_time(history, arm: str, start: int) -> np.ndarray:
+    """Each run's median, over its episodes after ``start``, of the time per action selection:
+    ε is small there (0.1 → 0.01), so nearly every selection is the search's, and the median
+    leaves out the one episode that compiles the search (numba, a few seconds per process)."""
+    return np.median(per_run(history, arm, "time_action_selection_per_step")[:, start:], axis=1)
+
+
 def arm_notes(history, arms) -> str:
-    lines = ["## Per arm", "", "| arm | runs | last-10 steps | reached (last 10) | RVs at the end | distinct RV actions "
-             "| ms per action selection | s per fit |", "|---|---|---|---|---|---|---|---|"]
+    n_ep = per_run(history, arms[0], "steps").shape[1]
+    start = min(SETTLED_FROM, max(n_ep - 1, 0))
+    lines = ["## Per arm", "",
+             f"| arm | runs | reached, episodes {start + 1}-{n_ep} | last-10 steps | reached (last 10) | RVs at the end "
+             f"| distinct RV actions | ms per action selection (median, episodes {start + 1}-) | s per fit "
+             "| s per Bellman max |", "|---|---|---|---|---|---|---|---|---|---|"]
     for arm in arms:
         steps = per_run(history, arm, "steps")
         w = min(WINDOW, steps.shape[1])
-        reach = per_run(history, arm, "reached_goal")[:, -w:].mean()
+        reached = per_run(history, arm, "reached_goal")
         n_rv = per_run(history, arm, "n_rv")
         n_act = per_run(history, arm, "n_rv_actions")
-        t_sel = per_run(history, arm, "time_action_selection_per_step")
         t_fit = per_run(history, arm, "time_fit")
+        t_targets = per_run(history, arm, "time_targets")
         rv = f"{n_rv[:, -1].mean():.1f}" if n_rv.size else "–"
         act = f"{n_act[:, -1].mean():.1f}" if n_act.size else "–"
-        lines.append(f"| {arm} | {steps.shape[0]} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} | {act} | "
-                     f"{1e3 * t_sel.mean():.2f} | {t_fit.mean():.2f} |")
+        lines.append(f"| {arm} | {steps.shape[0]} | {reached[:, start:].mean():.3f} | {steps[:, -w:].mean():.0f} | "
+                     f"{reached[:, -w:].mean():.2f} | {rv} | {act} | {1e3 * selection_time(history, arm, start).mean():.3f} "
+                     f"| {t_fit.mean():.2f} | {t_targets.mean():.2f} |")
     return "\n".join(lines)

@@ -26,10 +26,14 @@ Every search has one interface::
     search.select(q_fa, state, rng, start=None) -> action
     search.max_q(q_fa, states, starts=None) -> (n,) max_a Q(s_i, a)  # Bellman targets
 
-The gradient searches run :meth:`~GradientSearch.max_q` as one lockstep SCG over all n
-ascents (:func:`sbrl.optim.scg.scg_batch`: one FA call over the (n, d) rows per SCG phase,
-and the FA's row-vectorised gradient, ``input_gradient``, where it has one); per state the
-result is the one-state search's, to rounding (:meth:`GradientSearch.search_batch`).
+The gradient searches run compiled where the FA has a compiled Q(s_t, ·) — the one RVM or a
+fitted RVM with an RBF or state × action product kernel, the network
+(:mod:`sbrl.action_objectives`: numba, some 30× faster than numpy per action) — one state at a
+time, so :meth:`~GradientSearch.max_q` is the acting search's per state exactly. For any other
+FA (or ``compiled=False``) they run numpy, and :meth:`~GradientSearch.max_q` is one lockstep
+SCG over all n ascents (:func:`sbrl.optim.scg.scg_batch`: one FA call over the (n, d) rows per
+SCG phase, and the FA's row-vectorised gradient, ``input_gradient``, where it has one); per
+state the result is the one-state search's, to rounding (:meth:`GradientSearch.search_batch`).
 
 ``q_fa`` is any FA over [s, a] rows with ``predict`` — a fitted :class:`sbrl.fa.RVM`, the
 chapter's one RVM :class:`sbrl.fa.blended.BlendedRVM`, an :class:`~sbrl.fa.nn.MLPQNetwork` —
@@ -359,33 +363,23 @@ class GradientSearch(ActionSearch):
     def ascend(self, q_fa, state: np.ndarray, a0: np.ndarray) -> SearchResult:
         """SCG ascent of Q(s, a(u)) from a0 (see the class docstring for a(u))."""
         state = np.asarray(state, dtype=float).ravel()
-        A0 = np.asarray(a0, dtype=float).reshape(1, -1)
-        objective = self._objective(q_fa, state)
-        if objective is not None:
-            A, q = self._ascend_compiled(q_fa, state, A0, objective)
-        else:
-            A, q = self._ascend(q_fa, state[None], A0, q_action_gradient)
+        A, q = self.ascend_starts(q_fa, state, np.asarray(a0, dtype=float).reshape(1, -1), self._objective(q_fa, state))
         return SearchResult(A[0], float(q[0]))
 
-    def ascend_starts(self, q_fa, state: np.ndarray, A0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`ascend` from every row of A0 (k, dim(a)) at the one state: ``(A, q)``."""
-        state = np.asarray(state, dtype=float).ravel()
-        A0 = np.asarray(A0, dtype=float).reshape(-1, self._box().dim)
-        objective = self._objective(q_fa, state)
+    def ascend_starts(self, q_fa, state: np.ndarray, A0: np.ndarray, objective=None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`ascend` from every row of A0 (k, dim(a)) at the one state: ``(A, q)``, each
+        the better of its end point and its start — by the compiled SCG on ``objective``
+        (:func:`sbrl.action_objectives.ascend_compiled`), or without one by numpy, one ascent
+        at a time."""
         if objective is not None:
-            return self._ascend_compiled(q_fa, state, A0, objective)
-        results = [self.ascend(q_fa, state, a0) for a0 in A0]
-        return np.array([r.action for r in results]).reshape(A0.shape), np.array([r.q for r in results])
+            return ascend_compiled(objective, A0, self.max_iter, self.FACE_MARGIN)
+        ends = [self._ascend(q_fa, state[None], a0[None], q_action_gradient) for a0 in A0]
+        return np.vstack([A for A, _ in ends]), np.concatenate([q for _, q in ends])
 
     def _objective(self, q_fa, state):
         """The compiled objective at ``state`` (:mod:`sbrl.action_objectives`), or None: not
         ``compiled``, or an FA / kernel without one (the numpy path)."""
         return compiled_objective(q_fa, state, self._box()) if self.compiled else None
-
-    def _ascend_compiled(self, q_fa, state, A0, objective) -> tuple[np.ndarray, np.ndarray]:
-        """The ascents from A0's rows by the compiled SCG, each result the better of its end
-        point and its start (:func:`sbrl.action_objectives.ascend_compiled`)."""
-        return ascend_compiled(objective, A0, self.max_iter, self.FACE_MARGIN)
 
     def _u_of(self, A0: np.ndarray) -> np.ndarray:
         """u with a(u) = A0 (a start on a face moved inwards by FACE_MARGIN of the width)."""
@@ -400,10 +394,10 @@ class GradientSearch(ActionSearch):
 
     def search_batch(self, q_fa, states, starts=None) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`search` for every row of ``states`` at once — ``(actions (n, dim(a)),
-        q (n,))`` — as one lockstep SCG (``starts``: (n, dim(a)), each search's given start).
-        Per state the result is :meth:`search`'s without ``rng`` to rounding: the FA is
-        evaluated over many rows at a time, with its row-vectorised gradient
-        (:func:`q_action_gradient_rows`)."""
+        q (n,))`` (``starts``: (n, dim(a)), each search's given start). Compiled, per state:
+        :meth:`search`'s result without ``rng`` exactly; numpy, one lockstep SCG: the same to
+        rounding (the FA is evaluated over many rows at a time, with its row-vectorised
+        gradient, :func:`q_action_gradient_rows`)."""
         box = self._box()
         states, starts = _states_starts(states, starts, box)
         if not _has_bases(q_fa):  # Q(s, ·) constant: the box centre, as search() without rng
@@ -439,7 +433,7 @@ class GradientSearch(ActionSearch):
         if n and self._objective(q_fa, states[0]) is not None:
             A, q = np.empty(S.shape), np.empty((n, k))
             for i in range(n):
-                A[i], q[i] = self._ascend_compiled(q_fa, states[i], S[i], self._objective(q_fa, states[i]))
+                A[i], q[i] = self.ascend_starts(q_fa, states[i], S[i], self._objective(q_fa, states[i]))
             return A, q
         states, A0 = np.repeat(states, k, axis=0), S.reshape(n * k, da)
         A, q = np.empty(A0.shape), np.empty(len(A0))
@@ -509,11 +503,7 @@ class RVStartedGradientSearch(GradientSearch):
 
     def _search(self, q_fa, state, start) -> SearchResult:
         objective = self._objective(q_fa, state)
-        starts = self._starts(q_fa, state, start, objective)
-        if objective is not None:
-            A, q = self._ascend_compiled(q_fa, state, starts, objective)
-        else:
-            A, q = self.ascend_starts(q_fa, state, starts)
+        A, q = self.ascend_starts(q_fa, state, self._starts(q_fa, state, start, objective), objective)
         best = int(np.argmax(q))  # the first on ties
         return SearchResult(A[best], float(q[best]))
 
