@@ -41,33 +41,56 @@ SETTLED_FROM = 50  # "after 50 episodes of experience the transient curve quickl
 WINDOW = 10        # the last episodes that make "the learned policy"
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 20 paper runs of the RV-sampling arm (primary and rvm_bias readings) of 2026-12-16"
-PAPER_NOTES_COMMITS = ("c7b0cee",)
+PAPER_NOTES_RUNS = ("the 40 paper runs: RV sampling under the primary and rvm_bias readings (2026-12-16 and 17), "
+                    "the network with gradient search and gradient search from the RV actions (2026-12-17)")
+PAPER_NOTES_COMMITS = ("c7b0cee", "cf0e637")
 PAPER_NOTES = """\
 - **RV sampling does not learn the task here.** 5% of the episodes after the 50th reach the
-  goal (0.046 [0, 0.107]); 8 of 10 runs never do after episode 50, the other two in 19% and
-  24% of them; the last 10 episodes take 944 steps on average (the text: 137). Both
-  C-5.5-converges and C-5.5-reaches-goal fail under the primary readings.
-- **The RV action set collapses.** Every fit keeps about 100 RVs (the 100-iteration cap of the
-  text: one basis per iteration) but their actions are 3.1 distinct ones at the end: the greedy
+  goal (0.046 [0, 0.107]); 6 of 10 runs never touch it, the other four first at episodes
+  35-84 and then in 0-24% of the episodes after the 50th; the last 10 episodes take 944
+  steps on average (the text: 137; our best episode 288). Both C-5.5-converges and
+  C-5.5-reaches-goal fail under both readings.
+- **The RV action set collapses.** Every fit keeps about 100 RVs (the text's 100-iteration
+  cap: one basis per iteration) but their actions are 3.1 distinct ones at the end: the greedy
   policy revisits the few actions already in the RVs (eq. 5.2), an exploratory action enters
   the model only if a fit keeps its sample, and none of the kept actions curls the arm to the
   goal. The text's "two core actions" (fig-5.6) reached it; ours are as few, but not those.
+- **Searching between the RV actions learns.** The same RVM with gradient search started from
+  its 5 best RV actions and the previous action (§5.4's proposal, arm `rv_gradient`) reaches
+  the goal in 34% of the episodes after the 50th (RV sampling: 5%), in every run at least
+  once (first success at episodes 62-162); 4 of 10 runs end on a policy that reaches the goal
+  in 21-37 steps every time (the text's 137), the other six in 0-90% of their last 10.
+  The network with SCG action search (`nn_gradient`, the text's comparison) reaches it in 22%
+  of the episodes after the 50th, every run from episodes 24-68 on, but no run settles (its
+  last 10 episodes: 531-1000 steps). So on this arm the text's order is reversed: RV sampling
+  learns least, and the continuous search the text calls costly is what finds the curling
+  actions. What the text's RV sampling had that ours lacks we cannot tell from the text; the
+  collapse above is where ours stops.
+- **C-5.5-cheap-search fails on our implementations, and says more about them than about
+  the methods.** Per action after episode 50: RV sampling 0.072 ms (over 3 distinct RV
+  actions), the network's SCG search 0.28 ms (20 SCG iterations, compiled:
+  `sbrl/action_objectives.py`), RV-started search 0.29 ms: 3.95× [3.63, 4.3], not the ≥ 10×
+  of "far faster". The same network search written in numpy takes 8.9 ms per action (make
+  bench, `bench/bench_action_search.py`), about 120× RV sampling: against an interpreted
+  search, as a Python implementation of the text's era would run it, the claim holds; against
+  a compiled one it does not. RV sampling's own cost grows with the distinct RV actions
+  (0.53 ms over 100 by `predict`; 0.09 ms factorised, `RVSampling(factorised=True)`, which
+  these runs do not use). The text's condition, "comparable learning performance", does not
+  hold either: the network learned more (22% vs 5%).
 - **The kernel is local in states.** γ_k = 10 on the 118 inputs standardised by the env's
-  bounds: in seed 0's final model the median kernel value between two RVs is 3e-18 and the
-  99th percentile 0.05, so Q generalises to states close to an RV only. How the text scaled
-  its inputs for γ_k = 10 is not said; a width per input dimension (γ_k / d = 0.085) is the
-  obvious other reading. A 2-seed pilot of it (`fa.gamma=0.0847`, not in this report) learned
-  no better: 0% and 0.7% of the episodes after the 50th reached the goal, and the RV actions
-  stayed 100 distinct ones (no collapse, and no success to build on either).
+  bounds: in seed 0's final RV-sampling model the median kernel value between two RVs is
+  3e-18 and the 99th percentile 0.05, so Q generalises to states close to an RV only. How the
+  text scaled its inputs for γ_k = 10 is not said; a width per input dimension
+  (γ_k / d = 0.085) is the obvious other reading. A 2-seed pilot of it (`fa.gamma=0.0847`,
+  not in this report) learned no better: 0% and 0.7% of the episodes after the 50th reached
+  the goal, and the RV actions stayed 100 distinct ones (no collapse, and no success to build
+  on either).
 - **With the bias (`rvm_bias`) the agent keeps no RV at all**: 0 RVs in every episode of all
   10 runs, so RV sampling never has an action and the arm acts at random throughout; it never
   touches the goal. The bias fits the constant targets of the unsuccessful episodes by itself,
   as the reading's file predicts: the primary reading (no bias) is the one under which the
-  text's "it accumulates the RV samples" can happen.
-- **Not run yet**: the network with gradient action search (about 10 s per 1000-step episode,
-  8 ms per action against RV sampling's 0.07 ms) and gradient search from the RV actions
-  (about 0.2 s per action), hence C-5.5-cheap-search undecided and the report incomplete.
+  text's "it accumulates the RV samples" can happen. (Its C-5.5-cheap-search row compares the
+  network's search with drawing a random action: a speed ratio without a search behind it.)
 """
 
 
