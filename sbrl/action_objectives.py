@@ -29,6 +29,10 @@ gradient to rounding (tests/test_action_search.py).
 
 :func:`compiled_objective` returns None for any other FA or kernel; the search then runs the
 numpy lockstep SCG on the FA's own ``predict`` and gradient.
+
+The same split of the kernel at the action columns gives RV sampling (eq. 5.2) its cheap form,
+:func:`factorised_scores`: the candidates are the model's own RV actions, so their action
+kernel against the bases is fixed between fits and each state costs one state-kernel row.
 """
 
 from __future__ import annotations
