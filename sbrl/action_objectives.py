@@ -154,7 +154,8 @@ class CompiledObjective(NamedTuple):
 
 
 def _expansion_parts(q_fa):
-    """(kernel, centres, weights, intercept) of an RBF-type kernel expansion, or None."""
+    """(kernel, centres, weights, intercept) of a kernel expansion Q(x) = Σ w_n k(x, x_n) + b
+    (the one RVM, a fitted RVM), or None for any other FA."""
     kernel = getattr(q_fa, "kernel_", None)
     if kernel is None:
         kernel = getattr(q_fa, "kernel", None)
