@@ -62,7 +62,7 @@ PAPER_NOTES = """\
   in 21-37 steps every time (the text's 137), the other six in 0-90% of their last 10.
   The network with SCG action search (`nn_gradient`, the text's comparison) reaches it in 22%
   of the episodes after the 50th, every run from episodes 24-68 on, but no run settles (its
-  last 10 episodes: 531-1000 steps). So on this arm the text's order is reversed: RV sampling
+  last 10 episodes: 531-1000 steps). So on our octopus arm the text's order is reversed: RV sampling
   learns least, and the continuous search the text calls costly is what finds the curling
   actions. What the text's RV sampling had that ours lacks we cannot tell from the text; the
   collapse above is where ours stops.
