@@ -430,10 +430,12 @@ class GradientSearch(ActionSearch):
         q (n, k))``; compiled, one state's k ascents per call (its objective built once), or
         all n·k in one lockstep numpy SCG."""
         n, k, da = S.shape
-        if n and self._objective(q_fa, states[0]) is not None:
+        objective = self._objective(q_fa, states[0]) if n else None
+        if objective is not None:
             A, q = np.empty(S.shape), np.empty((n, k))
             for i in range(n):
-                A[i], q[i] = self.ascend_starts(q_fa, states[i], S[i], self._objective(q_fa, states[i]))
+                objective = objective if i == 0 else self._objective(q_fa, states[i])
+                A[i], q[i] = self.ascend_starts(q_fa, states[i], S[i], objective)
             return A, q
         states, A0 = np.repeat(states, k, axis=0), S.reshape(n * k, da)
         A, q = np.empty(A0.shape), np.empty(len(A0))
@@ -501,8 +503,10 @@ class RVStartedGradientSearch(GradientSearch):
             starts = np.vstack([starts, start[None]])
         return self._box().centre[None] if len(starts) == 0 else starts
 
-    def _search(self, q_fa, state, start) -> SearchResult:
-        objective = self._objective(q_fa, state)
+    def _search(self, q_fa, state, start, objective=None) -> SearchResult:
+        """The best of the ascents from :meth:`_starts` (``objective``: the state's compiled
+        objective if the caller has it already)."""
+        objective = self._objective(q_fa, state) if objective is None else objective
         A, q = self.ascend_starts(q_fa, state, self._starts(q_fa, state, start, objective), objective)
         best = int(np.argmax(q))  # the first on ties
         return SearchResult(A[best], float(q[best]))
@@ -518,8 +522,10 @@ class RVStartedGradientSearch(GradientSearch):
         if not _has_bases(q_fa):
             A = np.tile(box.centre, (n, 1))
             return A, q_predict(q_fa, _pair_rows(states, A))
-        if self._objective(q_fa, states[0]) is not None:
-            results = [self._search(q_fa, s, None if starts is None else starts[i]) for i, s in enumerate(states)]
+        first = self._objective(q_fa, states[0])
+        if first is not None:  # compiled: the per-state search
+            results = [self._search(q_fa, s, None if starts is None else starts[i], first if i == 0 else None)
+                       for i, s in enumerate(states)]
             return np.array([r.action for r in results]), np.array([r.q for r in results])
         S = np.zeros((n, 0, box.dim))  # S[i]: the starts of state i
         if getattr(q_fa, "relevance_vectors_", None) is not None:
