@@ -575,3 +575,90 @@ def test_a_jittered_factorisation_warns():
     with pytest.warns(core.JitterWarning, match="jitter"):
         U = core.cholesky_upper(H)
     assert np.all(np.isfinite(U)) and np.all(np.diag(U) > 0)
+
+
+# The factorisation kernels of the sequential algorithm are written for speed (rows instead of
+# columns, several sums side by side); each must give the bits of the plain textbook loop,
+# compiled with the same flags, or every committed run would change.
+_plain = pytest.importorskip("numba").njit(fastmath={"contract"})
+
+
+@_plain
+def _plain_cholesky(H, M, R):
+    for j in range(M):
+        s = H[j, j]
+        for k in range(j):
+            s -= R[k, j] * R[k, j]
+        if not s > 0.0:
+            return False
+        d = np.sqrt(s)
+        R[j, j] = d
+        for i in range(j + 1, M):
+            s = H[j, i]
+            for k in range(j):
+                s -= R[k, j] * R[k, i]
+            R[j, i] = s / d
+        for i in range(j):
+            R[j, i] = 0.0
+    return True
+
+
+@_plain
+def _plain_inverse_and_sigma(R, M):
+    Ri = np.zeros((M, M))
+    for j in range(M):
+        Ri[j, j] = 1.0 / R[j, j]
+        for i in range(j - 1, -1, -1):
+            s = 0.0
+            for k in range(i + 1, j + 1):
+                s += R[i, k] * Ri[k, j]
+            Ri[i, j] = -s / R[i, i]
+    Sig = np.zeros((M, M))
+    for i in range(M):
+        for j in range(i, M):
+            s = 0.0
+            for k in range(j, M):
+                s += Ri[i, k] * Ri[j, k]
+            Sig[i, j] = s
+            Sig[j, i] = s
+    return Ri, Sig
+
+
+@_plain
+def _plain_matvec(A, M, x, out):
+    for k in range(M):
+        s = 0.0
+        for l in range(M):
+            s += A[k, l] * x[l]
+        out[k] = s
+
+
+@pytest.mark.parametrize("M", [0, 1, 2, 3, 4, 5, 7, 8, 13, 40])
+def test_factorisation_kernels_give_the_bits_of_the_plain_loops(M):
+    from sbrl.fa import sequential as sq
+
+    rng = np.random.default_rng(M)
+    A = rng.standard_normal((M + 3, M))
+    H = A.T @ A + np.diag(rng.uniform(0.01, 1.0, M))
+    cap = M + 2  # the state's arrays are larger than the model
+    R, R_plain = np.full((cap, cap), np.nan), np.full((cap, cap), np.nan)
+    assert sq._cholesky(H, M, R) and _plain_cholesky(H, M, R_plain)
+    assert np.array_equal(R[:M, :M], R_plain[:M, :M])
+    Ri_plain, Sig_plain = _plain_inverse_and_sigma(R[:M, :M].copy(), M)
+    RiT = sq._inverse_transposed(R, M)
+    assert np.array_equal(RiT.T, Ri_plain)
+    Sig = np.zeros((cap, cap))
+    Ri = np.ascontiguousarray(RiT.T)
+    for i in range(M):
+        sq._sym_row(Ri, M, i, Sig)
+    assert np.array_equal(Sig[:M, :M], Sig_plain)
+    S = rng.standard_normal((cap, cap))
+    x = rng.standard_normal(cap)
+    out, out_plain = np.zeros(cap), np.zeros(cap)
+    sq._matvec(S, M, x, out)
+    _plain_matvec(S, M, x, out_plain)
+    assert np.array_equal(out, out_plain)
+    if M >= 2:  # a pivot that is not positive is reported, as before
+        H_bad = H.copy()
+        H_bad[M - 1, M - 1] = -1.0
+        assert not sq._cholesky(H_bad, M, R) and not _plain_cholesky(H_bad, M, R_plain)

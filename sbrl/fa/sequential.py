@@ -82,7 +82,10 @@ candidate's S and Q by a rank-one term; those changes are deferred and applied D
 time as one matrix product (adds are considered at those points, before any delete, and
 before convergence is declared). An iteration costs O(M²) plus O(M_cand·M) amortised, at
 matrix-product speed. The α loop runs compiled (numba; BLAS for the products, limited to
-one thread by the estimators, so that fits are reproducible bit for bit). The outer loop
+one thread by the estimators, so that fits are reproducible bit for bit). The loops of a
+full recomputation (the Cholesky factor, R⁻¹, Σ = R⁻¹R⁻ᵀ) and an add's ΣΦ_inᵀφ_i run along
+contiguous rows with up to four independent sums side by side, each sum still in the
+textbook loop's order: they give its bits (tests/test_rvm.py), about twice as fast. The outer loop
 over β updates is :func:`maximise_evidence`: in Python for several outputs sharing one β
 (moRVM, section 3.1.2), for the reference schedule and when the evidence path is recorded;
 compiled, the same rounds (:func:`_maximise_one`), for one state otherwise — the online RVM
@@ -156,22 +159,33 @@ _jit = njit(cache=True, nogil=True, fastmath={"contract"})
 # ======================================================================================
 @_jit
 def _cholesky(H, M, R):
-    """R upper with RᵀR = H[:M, :M] (upper triangle read); False if a pivot is not > 0."""
+    """R upper with RᵀR = H[:M, :M] (upper triangle read); False if a pivot is not > 0.
+
+    R_ji = (H_ji − Σ_{k<j} R_kj R_ki) / R_jj, the subtractions in the order k = 0, 1, …
+    ("right-looking": row k, once final, is subtracted from every later row, so the inner
+    loop runs along contiguous rows; the same operations in the same order as the textbook
+    left-looking loop, hence the same bits)."""
     for j in range(M):
-        s = H[j, j]
-        for k in range(j):
-            s -= R[k, j] * R[k, j]
+        Rj = R[j]
+        Hj = H[j]
+        for i in range(j):
+            Rj[i] = 0.0
+        for i in range(j, M):
+            Rj[i] = Hj[i]
+    for j in range(M):
+        Rj = R[j]
+        s = Rj[j]
         if not s > 0.0:
             return False
         d = np.sqrt(s)
-        R[j, j] = d
+        Rj[j] = d
         for i in range(j + 1, M):
-            s = H[j, i]
-            for k in range(j):
-                s -= R[k, j] * R[k, i]
-            R[j, i] = s / d
-        for i in range(j):
-            R[j, i] = 0.0
+            Rj[i] = Rj[i] / d
+        for k in range(j + 1, M):  # row j is final: subtract its part from rows below
+            rjk = Rj[k]
+            Rk = R[k]
+            for i in range(k, M):
+                Rk[i] -= rjk * Rj[i]
     return True
 
 
@@ -212,6 +226,40 @@ def _chol_rank_one(R, M, x, p, sign):
 
 
 @_jit
+def _matvec(A, M, x, out):
+    """out_k = Σ_{l<M} A_kl x_l, each sum in the order l = 0, 1, … (as a plain loop: the same
+    bits), four rows at a time so that the four independent sums overlap."""
+    k = 0
+    while k + 3 < M:
+        a0 = A[k]
+        a1 = A[k + 1]
+        a2 = A[k + 2]
+        a3 = A[k + 3]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        for l in range(M):
+            xl = x[l]
+            s0 += a0[l] * xl
+            s1 += a1[l] * xl
+            s2 += a2[l] * xl
+            s3 += a3[l] * xl
+        out[k] = s0
+        out[k + 1] = s1
+        out[k + 2] = s2
+        out[k + 3] = s3
+        k += 4
+    while k < M:
+        a = A[k]
+        s = 0.0
+        for l in range(M):
+            s += a[l] * x[l]
+        out[k] = s
+        k += 1
+
+
+@_jit
 def _evidence(R, M, z, alpha, beta, N, tt):
     """L = ½ [N log β − β tᵀt + β²‖z‖² + Σ log α − 2 Σ log R_ii − N log 2π] (module doc)."""
     zz = 0.0
@@ -242,6 +290,115 @@ def _precision(BT, act, alpha, M, beta):
 
 
 @_jit
+def _inverse_transposed(R, M):
+    """(R⁻¹)ᵀ for R upper (M × M), column j of R⁻¹ by back substitution into row j:
+    (R⁻¹)_jj = 1/R_jj, (R⁻¹)_ij = −Σ_{k=i+1..j} R_ik (R⁻¹)_kj / R_ii for i = j−1, …, 0.
+    Four columns j..j+3 at a time: their sums over the shared range k ≤ j run side by side,
+    the few later terms follow, so every sum keeps the order k = i+1, i+2, … (the bits of
+    one column at a time)."""
+    RiT = np.zeros((M, M))
+    j = 0
+    while j < M:
+        w = min(4, M - j)  # columns j .. j+w−1
+        for q in range(w):
+            RiT[j + q, j + q] = 1.0 / R[j + q, j + q]
+        for i in range(j + w - 2, j - 1, -1):  # the entries below row j of the block
+            Rr = R[i]
+            for q in range(i - j + 1, w):
+                col = RiT[j + q]
+                s = 0.0
+                for k in range(i + 1, j + q + 1):
+                    s += Rr[k] * col[k]
+                col[i] = -s / R[i, i]
+        if w == 4:
+            c0 = RiT[j]
+            c1 = RiT[j + 1]
+            c2 = RiT[j + 2]
+            c3 = RiT[j + 3]
+            for i in range(j - 1, -1, -1):
+                Rr = R[i]
+                s0 = 0.0
+                s1 = 0.0
+                s2 = 0.0
+                s3 = 0.0
+                for k in range(i + 1, j + 1):
+                    rk = Rr[k]
+                    s0 += rk * c0[k]
+                    s1 += rk * c1[k]
+                    s2 += rk * c2[k]
+                    s3 += rk * c3[k]
+                s1 += Rr[j + 1] * c1[j + 1]
+                s2 += Rr[j + 1] * c2[j + 1]
+                s3 += Rr[j + 1] * c3[j + 1]
+                s2 += Rr[j + 2] * c2[j + 2]
+                s3 += Rr[j + 2] * c3[j + 2]
+                s3 += Rr[j + 3] * c3[j + 3]
+                d = R[i, i]
+                c0[i] = -s0 / d
+                c1[i] = -s1 / d
+                c2[i] = -s2 / d
+                c3[i] = -s3 / d
+        else:
+            for q in range(w):
+                col = RiT[j + q]
+                for i in range(j - 1, -1, -1):
+                    Rr = R[i]
+                    s = 0.0
+                    for k in range(i + 1, j + q + 1):
+                        s += Rr[k] * col[k]
+                    col[i] = -s / R[i, i]
+        j += w
+    return RiT
+
+
+@_jit
+def _sym_row(Ri, M, i, Sig):
+    """Σ_ij = Σ_ji = Σ_{k=j..M−1} Ri_ik Ri_jk for j ≥ i (Σ = R⁻¹R⁻ᵀ, R⁻¹ upper). Four j at
+    a time, each sum still in the order k = j, j+1, …: independent accumulators keep the
+    floating-point unit busy without changing a single sum."""
+    a = Ri[i]
+    j = i
+    while j + 3 < M:
+        b0 = Ri[j]
+        b1 = Ri[j + 1]
+        b2 = Ri[j + 2]
+        b3 = Ri[j + 3]
+        s0 = 0.0  # (accumulators start at 0 as in a plain loop, so that every product
+        s1 = 0.0  # is fused into the same multiply-add)
+        s2 = 0.0
+        s0 += a[j] * b0[j]
+        s0 += a[j + 1] * b0[j + 1]
+        s1 += a[j + 1] * b1[j + 1]
+        s0 += a[j + 2] * b0[j + 2]
+        s1 += a[j + 2] * b1[j + 2]
+        s2 += a[j + 2] * b2[j + 2]
+        s3 = 0.0
+        for k in range(j + 3, M):
+            ak = a[k]
+            s0 += ak * b0[k]
+            s1 += ak * b1[k]
+            s2 += ak * b2[k]
+            s3 += ak * b3[k]
+        Sig[i, j] = s0
+        Sig[j, i] = s0
+        Sig[i, j + 1] = s1
+        Sig[j + 1, i] = s1
+        Sig[i, j + 2] = s2
+        Sig[j + 2, i] = s2
+        Sig[i, j + 3] = s3
+        Sig[j + 3, i] = s3
+        j += 4
+    while j < M:
+        b = Ri[j]
+        s = 0.0
+        for k in range(j, M):
+            s += a[k] * b[k]
+        Sig[i, j] = s
+        Sig[j, i] = s
+        j += 1
+
+
+@_jit
 def _refresh(BT, c, dd, act, alpha, M, beta, N, tt, R, Sig, mu, z, S, Q, iv, fv):
     """Σ, μ, z, S, Q and L in full from a fresh factorisation of βΦᵀΦ + A; compares L with
     the tracked value (iv[I_DRIFT] counts disagreements). False if no factor was found."""
@@ -269,21 +426,10 @@ def _refresh(BT, c, dd, act, alpha, M, beta, N, tt, R, Sig, mu, z, S, Q, iv, fv)
     _gather_c(c, act, M, cc)
     _forward(R, M, cc, z)
     # R⁻¹ (upper) and Σ = R⁻¹ R⁻ᵀ, μ = β R⁻¹ z
-    Ri = np.zeros((M, M))
-    for j in range(M):
-        Ri[j, j] = 1.0 / R[j, j]
-        for i in range(j - 1, -1, -1):
-            s = 0.0
-            for k in range(i + 1, j + 1):
-                s += R[i, k] * Ri[k, j]
-            Ri[i, j] = -s / R[i, i]
+    RiT = _inverse_transposed(R, M)
+    Ri = np.ascontiguousarray(RiT.T)
     for i in range(M):
-        for j in range(i, M):
-            s = 0.0
-            for k in range(j, M):
-                s += Ri[i, k] * Ri[j, k]
-            Sig[i, j] = s
-            Sig[j, i] = s
+        _sym_row(Ri, M, i, Sig)
         s = 0.0
         for k in range(i, M):
             s += Ri[i, k] * z[k]
@@ -293,7 +439,7 @@ def _refresh(BT, c, dd, act, alpha, M, beta, N, tt, R, Sig, mu, z, S, Q, iv, fv)
         S[m] = beta * dd[m]
         Q[m] = beta * c[m]
     if M > 0:
-        W = np.dot(np.ascontiguousarray(Ri.T), BT[:M])
+        W = np.dot(RiT, BT[:M])
         Bmu = np.dot(mu[:M], BT[:M])
         b2 = beta * beta
         for i in range(M):
@@ -372,6 +518,8 @@ def _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, 
     vec = np.empty(cap)
     v = np.empty(Mc)
     cc = np.empty(cap)
+    b_i = np.empty(cap)
+    redo = np.empty(Mc, dtype=np.int64)
     R_old = np.empty((cap, cap))
     z_old = np.empty(cap)
     phi_i = np.empty(Phi.shape[0])
@@ -461,7 +609,8 @@ def _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, 
             if cache_of[i] < 0 and 0 < iv[I_GRAM_AT] <= iv[I_COLUMNS]:
                 return GRAM, it
             for k in range(M):
-                cc[k] = beta * BT[k, i]
+                b_i[k] = BT[k, i]  # Φ_inᵀφ_i
+                cc[k] = beta * b_i[k]
             _forward(R, M, cc, r)  # r = R⁻ᵀ β Φ_inᵀ φ_i
             rr = 0.0
             rz = 0.0
@@ -481,12 +630,9 @@ def _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, 
                 continue  # the exact S_i, Q_i are written back: it is not chosen again
             rho = np.sqrt(a_i + Si)
             # Σ, μ (rank-one, Tipping & Faul's appendix): vec = β Σ Φ_inᵀ φ_i
+            _matvec(Sig, M, b_i, vec)
             for k in range(M):
-                s = 0.0
-                Sk = Sig[k]
-                for l in range(M):
-                    s += Sk[l] * BT[l, i]
-                vec[k] = beta * s
+                vec[k] *= beta
             Sii = 1.0 / (a_i + Si)
             mu_i = Sii * Qi
             if cache_of[i] >= 0:  # a basis deleted earlier: its inner products are kept
@@ -649,6 +795,13 @@ def _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, 
                     cache_owner[slot] = j
                     cache_of[j] = slot
                     iv[I_CACHE_NEXT] = (slot + 1) % cache.shape[0]
+                # the alignments the deleted basis attained are recomputed below
+                n_redo = 0
+                Bp = BT[p]
+                for m in range(Mc):
+                    if abs(Bp[m]) >= maxcos[m]:
+                        redo[n_redo] = m
+                        n_redo += 1
                 for k in range(p, M - 1):
                     for l in range(M):
                         Sig[k, l] = Sig[k + 1, l]
@@ -665,12 +818,12 @@ def _alpha_loop(Phi, c, dd, usable, exempt, act, pos, alpha, mu, Sig, R, z, BT, 
                     pos[act[k]] = k
                 M -= 1
                 iv[I_M] = M
-                for m in range(Mc):
-                    maxcos[m] = 0.0
-                for k in range(M):
-                    Bk = BT[k]
-                    for m in range(Mc):
-                        maxcos[m] = max(maxcos[m], abs(Bk[m]))
+                for q in range(n_redo):
+                    m = redo[q]
+                    a_m = 0.0
+                    for k in range(M):
+                        a_m = max(a_m, abs(BT[k, m]))
+                    maxcos[m] = a_m
             fv[F_L] = L_new
         # an action was taken
         iv[I_ADDS + kind - 1] += 1
