@@ -77,20 +77,20 @@ inner products Φ_candᵀΦ_in are cached as rows of ``BT``: an add computes one
 vector-matrix product O(N·M_cand), until a fit has computed M_cand/16 of them; it then forms
 the Gram matrix Φ_candᵀΦ_cand by one matrix product (at most GRAM_MAX_CANDIDATES rows) and
 reads later rows from it — the matrix product is about 15× faster per entry, so fits that add
-and delete many bases (Friedman #1 at N = 1000: ~300 adds) gain, and short fits never form it. A re-estimate changes every
-candidate's S and Q by a rank-one term; those changes are deferred and applied DEFER at a
-time as one matrix product (adds are considered at those points, before any delete, and
-before convergence is declared). An iteration costs O(M²) plus O(M_cand·M) amortised, at
-matrix-product speed. The α loop runs compiled (numba; BLAS for the products, limited to
-one thread by the estimators, so that fits are reproducible bit for bit). The loops of a
-full recomputation (the Cholesky factor, R⁻¹, Σ = R⁻¹R⁻ᵀ) and an add's ΣΦ_inᵀφ_i run along
-contiguous rows with up to four independent sums side by side, each sum still in the
-textbook loop's order: they give its bits (tests/test_rvm.py), about twice as fast. The outer loop
-over β updates is :func:`maximise_evidence`: in Python for several outputs sharing one β
-(moRVM, section 3.1.2), for the reference schedule and when the evidence path is recorded;
-compiled, the same rounds (:func:`_maximise_one`), for one state otherwise — the online RVM
-fits one small problem per sample, where Python's call overhead would cost more than the
-fit. The two give the same bits (tests/test_online_rvm.py).
+and delete many bases (Friedman #1 at N = 1000: ~300 adds) gain, and short fits never form
+it. A re-estimate changes every candidate's S and Q by a rank-one term; those changes are
+deferred and applied DEFER at a time as one matrix product (adds are considered at those
+points, before any delete, and before convergence is declared). An iteration costs O(M²)
+plus O(M_cand·M) amortised, at matrix-product speed. The α loop runs compiled (numba; BLAS
+for the products, limited to one thread by the estimators, so that fits are reproducible
+bit for bit). The loops of a full recomputation (the Cholesky factor, R⁻¹, Σ = R⁻¹R⁻ᵀ) and
+an add's ΣΦ_inᵀφ_i run along contiguous rows with up to four independent sums side by
+side, each sum still in the textbook loop's order: they give its bits (tests/test_rvm.py).
+The outer loop over β updates is :func:`maximise_evidence`: in Python for several outputs
+sharing one β (moRVM, section 3.1.2), for the reference schedule and when the evidence path
+is recorded; compiled, the same rounds (:func:`_maximise_one`), for one state otherwise —
+the online RVM fits one small problem per sample, where Python's call overhead would cost
+more than the fit. The two give the same bits (tests/test_online_rvm.py).
 """
 
 from __future__ import annotations
