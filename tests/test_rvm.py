@@ -501,6 +501,23 @@ def test_no_two_kernel_bases_are_more_aligned_than_max_cosine(limit):
         assert len(est.relevance_vectors_) >= 1 and (cos.size == 0 or cos.max() <= limit)
 
 
+def test_the_tracked_alignments_are_those_of_the_bases_in_the_model():
+    """After many deletes (each recomputes only the alignments the deleted basis attained),
+    every candidate's tracked largest cosine equals its largest cosine with a basis in the
+    model, recomputed from the design."""
+    from sklearn.datasets import make_friedman1
+
+    X, y = make_friedman1(300, noise=1.0, random_state=3)
+    X = (X - X.mean(0)) / X.std(0)
+    Phi, exempt = design_matrix(RBFKernel(0.05)(X, X), True)
+    st = SparseBayesState(Phi, y, 1.0 / (0.01 * np.var(y)), exempt=exempt)
+    maximise_evidence([st], max_iter=100000, tol=1e-5)
+    assert st.diagnostics["deletes"] >= 20
+    unit = Phi / np.linalg.norm(Phi, axis=0)
+    expected = np.abs(unit.T @ unit[:, st.active]).max(axis=1)
+    assert np.allclose(st.maxcos, expected, rtol=0, atol=1e-12)
+
+
 def test_the_bias_is_never_blocked_by_a_wide_kernel():
     """γ = 1e-4 on x in [−10, 10]: every kernel column has a cosine of 0.99993 with the bias
     column, above max_cosine = 0.999, yet the bias enters the model."""
