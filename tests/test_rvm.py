@@ -4,6 +4,7 @@ accuracy on Tipping's sinc, robustness, validation, sklearn conventions, snapsho
 import json
 import warnings
 
+import numba
 import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
@@ -597,7 +598,7 @@ def test_a_jittered_factorisation_warns():
 # The factorisation kernels of the sequential algorithm are written for speed (rows instead of
 # columns, several sums side by side); each must give the bits of the plain textbook loop,
 # compiled with the same flags, or every committed run would change.
-_plain = pytest.importorskip("numba").njit(fastmath={"contract"})
+_plain = numba.njit(fastmath={"contract"})
 
 
 @_plain
