@@ -434,8 +434,8 @@ class GradientSearch(ActionSearch):
         if objective is not None:
             A, q = np.empty(S.shape), np.empty((n, k))
             for i in range(n):
-                objective = objective if i == 0 else self._objective(q_fa, states[i])
-                A[i], q[i] = self.ascend_starts(q_fa, states[i], S[i], objective)
+                state_objective = objective if i == 0 else self._objective(q_fa, states[i])
+                A[i], q[i] = self.ascend_starts(q_fa, states[i], S[i], state_objective)
             return A, q
         states, A0 = np.repeat(states, k, axis=0), S.reshape(n * k, da)
         A, q = np.empty(A0.shape), np.empty(len(A0))
