@@ -422,3 +422,24 @@ def test_compiled_bookkeeping_equals_the_numpy_expressions():
             idx = np.flatnonzero(keep)
             for got, want in zip(_forget(G, X, t, alpha, keep), (G[np.ix_(idx, idx)], X[idx], t[idx], alpha[idx])):
                 assert np.array_equal(got, want)
+
+
+class _UncompiledRBF(RBFKernel):
+    """The RBF kernel under another type: the online step then takes its kernel column from
+    the kernel object instead of computing it compiled."""
+
+
+@pytest.mark.parametrize("bias", [False, True])
+@pytest.mark.parametrize("bounds", [None, [[-12.0], [12.0]]])
+def test_the_compiled_kernel_column_is_the_kernels_bit_for_bit(bias, bounds):
+    X, y = sorted_sinc(3, n=60)
+    X = X[np.random.default_rng(0).permutation(len(X))]
+    fast = OnlineRVM(buffer_size=5, kernel=RBFKernel(GAMMA, bounds), bias=bias)
+    plain = OnlineRVM(buffer_size=5, kernel=_UncompiledRBF(GAMMA, bounds), bias=bias)
+    for x_row, t in zip(X, y):
+        fast.partial_fit(x_row[None, :], [t])
+        plain.partial_fit(x_row[None, :], [t])
+        for name in ("gram_", "stored_X_", "stored_t_", "stored_alpha_", "coef_", "alpha_", "sigma_"):
+            np.testing.assert_array_equal(getattr(fast, name), getattr(plain, name), err_msg=name)
+        assert fast.beta_ == plain.beta_ and fast.log_marginal_likelihood_ == plain.log_marginal_likelihood_
+    np.testing.assert_array_equal(fast.predict(X), plain.predict(X))

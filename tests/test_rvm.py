@@ -680,3 +680,24 @@ def test_factorisation_kernels_give_the_bits_of_the_plain_loops(M):
         H_bad = H.copy()
         H_bad[M - 1, M - 1] = -1.0
         assert not sq._cholesky(H_bad, M, R) and not _plain_cholesky(H_bad, M, R_plain)
+
+
+def test_the_compiled_noise_statistics_have_numpys_bits():
+    """posterior's compiled sums (used inside the online RVM's compiled step) follow numpy's
+    pairwise summation exactly; the β limits and start are the formulas on those sums."""
+    from sbrl.fa import posterior as P
+
+    rng = np.random.default_rng(5)
+    for n in list(range(0, 300)) + [511, 1000, 4097, 20001]:
+        a = rng.standard_normal((n, 2)) * 10.0 ** rng.uniform(-3, 3, (n, 2)) + rng.uniform(-5, 5)
+        col = a[:, 1]  # strided
+        assert P._pairwise_sum(np.ascontiguousarray(col), 0, n) == np.add.reduce(col)
+        if n == 0:
+            continue
+        m = np.add.reduce(col) / n
+        ms, var = np.add.reduce(col * col) / n, np.add.reduce((col - m) * (col - m)) / n
+        assert P.mean_square_and_var(col) == (ms, var)
+        var_cap = max(var, 1e-12 * max(1.0, ms))
+        assert P.beta_limits(col) == (P.BETA_MIN_FACTOR / max(ms, var_cap, 1e-12), P.BETA_MAX_FACTOR / var_cap)
+        assert P.initial_beta(col) == 1.0 / (0.01 * (var if var > 1e-12 * max(1.0, ms) else ms))
+    assert P.mean_square_and_var(np.zeros(0)) == (0.0, 0.0) and P.initial_beta([0.0]) == 100.0

@@ -14,6 +14,7 @@ the uniform moments of its bounds, :mod:`sbrl.kernels`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable, Sequence, Tuple
 
@@ -28,14 +29,20 @@ DIVERGED_FACTOR = 1e6
 
 
 def diverges(targets, max_abs_reward: float, discount: float) -> bool:
-    """Whether Bellman ``targets`` show TD divergence: any not finite, or beyond
+    """Whether Bellman ``targets`` (an array, or one float) show TD divergence: any not finite, or beyond
     :data:`DIVERGED_FACTOR` × max|r| / (1 − γ) (no bound for γ = 1 or before a reward ≠ 0)."""
-    targets = np.asarray(targets, dtype=float)
-    if not np.all(np.isfinite(targets)):
-        return True
+    if isinstance(targets, float):  # one target (the online agents, once per step): no array
+        biggest = abs(targets)
+        if not math.isfinite(biggest):
+            return True
+    else:
+        targets = np.asarray(targets, dtype=float)
+        if not np.all(np.isfinite(targets)):
+            return True
+        biggest = np.max(np.abs(targets), initial=0.0)
     if discount >= 1.0 or max_abs_reward <= 0.0:
         return False
-    return bool(np.max(np.abs(targets), initial=0.0) > DIVERGED_FACTOR * max_abs_reward / (1.0 - discount))
+    return bool(biggest > DIVERGED_FACTOR * max_abs_reward / (1.0 - discount))
 
 
 def make_env(env_cfg) -> gym.Env:

@@ -199,7 +199,7 @@ class OnlineSARSAAgent:
         """Whether ``target`` shows TD divergence: not finite, or beyond DIVERGED_FACTOR times
         the largest return max|r| / (1 − γ) (no bound for γ = 1 or before a reward ≠ 0);
         records the sample in ``diverged_at``."""
-        if not diverges([target], self.max_abs_reward, self.discount):
+        if not diverges(float(target), self.max_abs_reward, self.discount):
             return False
         self.diverged_at = self.samples
         return True

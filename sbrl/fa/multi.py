@@ -120,7 +120,7 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         return p
 
     def _prepare(self, n_outputs: Optional[int]) -> None:
-        check_hyper(self)
+        self._check_hyper()
         K = self.n_outputs
         if K is not None and (isinstance(K, bool) or not isinstance(K, (int, np.integer)) or K < 1):
             raise ValueError(f"n_outputs must be a positive integer or None (got {K!r})")
@@ -136,6 +136,21 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         self.estimators_: List[OnlineRVM] = [OnlineRVM(**self._member_params()) for _ in range(K)]
         self.n_outputs_ = K
         self.kernel_ = resolve_kernel(self)
+
+    def _check_hyper(self) -> Any:
+        """Validate the hyperparameters, once per set of values (``partial_fit`` runs once per
+        RL step): the shared checks and the kernel's; returns the number of input features
+        the kernel fixes (None if it does not)."""
+        names = type(self).__dict__.get("_param_names")
+        if names is None:  # scikit-learn reads them off __init__'s signature: slow, so once
+            names = type(self)._param_names = tuple(self._get_param_names())
+        hyper = tuple(getattr(self, name) for name in names)
+        cache = fast_cache(self)
+        checked = cache.get("hyper")
+        if checked is None or any(a is not b for a, b in zip(hyper, checked[0])):
+            check_hyper(self)
+            checked = cache["hyper"] = (hyper, kernel_features(make_kernel(self.kernel, self.gamma, self.bounds)))
+        return checked[1]
 
     def _reset(self) -> None:
         for name in ("estimators_", "n_outputs_", "kernel_", "n_iter_", "converged_", "y_is_1d_"):
@@ -194,8 +209,7 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         updated, with its own β. ``refresh_targets`` replaces the stored targets of the
         updated outputs by their current predictions before each sample (Algorithm 1).
         """
-        kern = make_kernel(self.kernel, self.gamma, self.bounds)  # validates kernel/gamma
-        n_features = getattr(self, "n_features_in_", None) or kernel_features(kern)
+        n_features = getattr(self, "n_features_in_", None) or self._check_hyper()
         X = check_X(X, n_features=n_features, estimator=self, copy=False)
         if output is None:
             Y = check_Y(Y, X.shape[0], getattr(self, "n_outputs_", None) or self.n_outputs)
@@ -218,15 +232,14 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
                     for est in ests:
                         est._refresh_targets()
                 targets = [float(y[i])] if output is not None else [float(Y[i, k]) for k in outputs]
-                probs = [est._open(x_row, t) for est, t in zip(ests, targets)]
+                states = [est._open(x_row, t) for est, t in zip(ests, targets)]
                 if shared:
-                    states = [est._state(p) for est, p in zip(ests, probs)]
                     n_iter, converged = self._shared_run(states)
                     for est, st in zip(ests, states):
                         est._close(SingleFit.of(st, n_iter, converged))
                 else:
-                    for est, p in zip(ests, probs):
-                        est._close(est._solve(p))
+                    for est, st in zip(ests, states):
+                        est._close(est._solve(st))
         self.n_iter_ = max(est.n_iter_ for est in ests)
         return self
 

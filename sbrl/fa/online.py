@@ -19,13 +19,15 @@ keeps only the samples that matter: the relevance vectors and, for boRVM, a buff
 
 Memory is therefore O((#RV + l)²), never O(N²) in the number of samples seen.
 
-Speed. Step 2 is the one sequential algorithm of :mod:`sbrl.fa.sequential`, compiled with
-its β rounds for a single output (≈ 150 µs per ``partial_fit`` row with ~20 stored samples,
-``bench/bench_rvm.py``); the targets refresh reads k(x_j, x_r) off ``gram_`` instead of
-evaluating the kernel. The bookkeeping of steps 1 and 3 (growing the store and Φ, the
-buffer selection, shrinking the store) is compiled too (:func:`_grow_store`,
-:func:`_buffer_keep`, :func:`_forget`): it only copies and compares numbers, so its results
-are those of the numpy expressions it replaces, in one call instead of ~30 small ones.
+Speed. A sample costs three compiled calls and a little Python: :func:`_open_fit` (step 1:
+the new kernel column, computed compiled for an RBF kernel with the formula and order of
+:meth:`RBFKernel.__call__`, the grown store and Φ, β and its limits with numpy's summation
+order, and the sequential algorithm's setup), the α/β rounds of :mod:`sbrl.fa.sequential`
+compiled for a single output, and :func:`_decremental_step` (step 3: the buffer selection
+and the shrunk store). The compiled steps only copy, compare and repeat the numpy
+expressions they replace in numpy's order, so the fit is the same bit for bit
+(tests/test_online_rvm.py, tests/test_rvm.py); ``bench/bench_rvm.py`` times a row. The
+targets refresh reads k(x_j, x_r) off ``gram_`` instead of evaluating the kernel.
 
 The posterior (μ, Σ) reported after a sample is the one fitted on the stored samples
 *including* the new one, before the decremental step forgets samples: forgetting a sample
@@ -59,17 +61,17 @@ m = 0 did not. On fixed regression targets (the sinc above) m = 0 is the poor ch
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple, Optional, Tuple
+from typing import Any, NamedTuple, Optional
 
 import numpy as np
 from numba import njit
 
-from ..kernels import RBFKernel
+from ..kernels import _COMPILED_MAX_ENTRIES, _COMPILED_MAX_FEATURES, RBFKernel, _rbf_exponent
 from ._base import BaseRVM, fast_cache, kernel_features, resolve_kernel, single_threaded_blas
 from ._validation import check_hyper, check_X, check_y
-from .posterior import beta_limits, initial_beta
+from .posterior import _beta_limits, _initial_beta
 from .rvm import _DOC_STOP, DEFAULT_MAX_ITER, _warn_unconverged, doc_common, store_solution
-from .sequential import DEFAULT_MAX_COSINE, SparseBayesState, maximise_evidence
+from .sequential import DEFAULT_MAX_COSINE, SparseBayesState, _setup, maximise_evidence
 
 __all__ = ["OnlineRVM"]
 
@@ -81,6 +83,9 @@ ONLINE_BIAS_NOTE = """ Off by default online:
 
 #: Prior noise precision of a model that has seen no data (when ``beta_init`` is None).
 EMPTY_BETA = 1.0
+#: Empty arguments of :func:`_open_fit`: no standardisation, no kernel column given.
+_NO_BOUNDS = np.zeros(0)
+_NO_COLUMN = np.zeros(0)
 
 
 class OnlineRVM(BaseRVM):
@@ -268,65 +273,50 @@ class OnlineRVM(BaseRVM):
         (the RVs are stored samples; kernels are symmetric), so no kernel is evaluated: the
         result is ``predict``'s (bit for bit with an RBF kernel)."""
         if hasattr(self, "beta_") and len(self.stored_X_):
-            rv = np.isfinite(self.stored_alpha_)
-            n, k = len(rv), len(self.coef_)
-            if int(rv.sum()) != k:  # pragma: no cover - a store not written by this class
+            K = _rv_columns(self.gram_, self.stored_alpha_, bool(self.bias))  # C order, as the kernel's matrix
+            if K.shape[1] != len(self.coef_) + bool(self.bias):  # pragma: no cover - a store not written here
                 self.stored_t_ = self.predict(self.stored_X_)
                 return
-            K = np.empty((n, k + 1 if self.bias else k))  # C order, as the kernel's matrix
-            K[:, :k] = self.gram_[:, rv]
-            if self.bias:
-                K[:, k] = 1.0
             self.stored_t_ = K @ self._weights()
 
-    def _kernel_column(self, x: np.ndarray) -> np.ndarray:
-        """k(x_j, x) for every stored x_j (an RBFKernel's call is cheap enough per step)."""
-        return self.kernel_(self.stored_X_, x[None, :])[:, 0]
-
-    def _open(self, x: np.ndarray, t: float) -> "_Problem":
+    def _open(self, x: np.ndarray, t: float) -> SparseBayesState:
         """Incremental step: store (x, t), grow the kernel matrix; return the warm-started
-        problem on the stored samples (candidates: every stored sample, then the bias)."""
+        state of the sequential algorithm on the stored samples (candidates: every stored
+        sample, then the bias, which the ``max_cosine`` test never blocks). One compiled call
+        (:func:`_open_fit`); the new kernel column is computed there for an RBF kernel (the
+        formula and order of :meth:`RBFKernel.__call__`), by the kernel otherwise."""
         if self.n_features_in_ is None:
             self.n_features_in_ = x.shape[0]
             self.stored_X_ = np.zeros((0, x.shape[0]))
         n = len(self.stored_t_)
-        bias = bool(self.bias)
-        if type(self.kernel_) is RBFKernel:
-            k_nn = 1.0  # RBFKernel.diag
+        kern = self.kernel_
+        rbf = type(kern) is RBFKernel and x.shape[0] < _COMPILED_MAX_FEATURES and n <= _COMPILED_MAX_ENTRIES
+        if rbf:
+            parts = kern.parts()
+            offset, inv_sigma = (_NO_BOUNDS, _NO_BOUNDS) if parts.offset is None else (parts.offset, parts.scale)
+            k_new, k_nn, gamma = _NO_COLUMN, 1.0, parts.gamma  # RBFKernel.diag is 1
         else:
-            k_nn = float(self.kernel_.diag(x[None, :])[0])
-        k_new = self._kernel_column(x) if n else np.zeros(0)
-        # Φ = [G | 1]: the grown kernel matrix G (n+1, n+1), then the bias column
-        Phi, X_new, t_all, a_all, active, alpha = _grow_store(
-            self.gram_, self.stored_X_, self.stored_t_, self.stored_alpha_, x, float(t), k_new, k_nn, bias,
-            float(self.intercept_alpha_))
+            offset = inv_sigma = _NO_BOUNDS
+            k_new = self.kernel_(self.stored_X_, x[None, :])[:, 0] if n else _NO_COLUMN
+            k_nn, gamma = float(kern.diag(x[None, :])[0]), 0.0
+        if hasattr(self, "beta_"):
+            beta = float(self.beta_)
+        else:  # NaN: the compiled step takes initial_beta of the stored targets
+            beta = float(self.beta_init) if self.beta_init is not None else np.nan
+        bias = bool(self.bias)
+        Phi, X_new, t_all, a_all, lo, hi, Phin, scale, usable, exempt, setup = _open_fit(
+            self.gram_, self.stored_X_, self.stored_t_, self.stored_alpha_, x, float(t), rbf, offset, inv_sigma,
+            gamma, k_new, k_nn, bias, float(self.intercept_alpha_), beta)
         self.gram_ = Phi[:, : n + 1] if bias else Phi
         self.stored_X_ = X_new
         self.stored_t_ = t_all
         self.stored_alpha_ = a_all
         self.n_samples_seen_ += 1
-        if hasattr(self, "beta_"):
-            beta = self.beta_
-        elif self.beta_init is not None:
-            beta = float(self.beta_init)
-        else:
-            beta = initial_beta(t_all)
-        lo, hi = beta_limits(t_all)
-        beta = min(max(float(beta), lo), hi)  # np.clip
-        return _Problem(Phi, t_all, beta, active, alpha, (lo, hi), float(self.forgotten_n_), float(self.forgotten_rss_))
+        return SparseBayesState._from_setup(Phin, t_all, scale, usable, exempt, self.max_cosine, (lo, hi),
+                                            self.forgotten_n_, self.forgotten_rss_, setup)
 
-    def _state(self, prob: "_Problem") -> SparseBayesState:
-        """The sample's problem as a state of the sequential algorithm (candidates: the
-        stored samples, then the bias, which the ``max_cosine`` test never blocks)."""
-        exempt = np.zeros(prob.Phi.shape[1], dtype=bool)
-        exempt[len(prob.t):] = True
-        return SparseBayesState(prob.Phi, prob.t, prob.beta, prob.limits, active=prob.active, alpha=prob.alpha,
-                                exempt=exempt, max_cosine=self.max_cosine, extra_n=prob.extra_n,
-                                extra_rss=prob.extra_rss)  # a copy: Φ's kernel block is gram_
-
-    def _solve(self, prob: "_Problem") -> "SingleFit":
-        """Run the sequential algorithm on one sample's problem, warm-started."""
-        st = self._state(prob)
+    def _solve(self, st: SparseBayesState) -> "SingleFit":
+        """Run the sequential algorithm on one sample's state, warm-started."""
         n_iter, converged, _ = maximise_evidence([st], int(self.max_iter), float(self.tol), bool(self.fit_beta),
                                                  self.beta_schedule)
         return SingleFit.of(st, n_iter, converged)
@@ -348,28 +338,20 @@ class OnlineRVM(BaseRVM):
         self.scores_ = np.asarray([fit.log_evidence])
         # -- decremental step ------------------------------------------------------------
         # α of the stored samples (∞: not an RV), and which of them to keep
-        new_alpha, keep = _decremental_alpha_keep(self.gram_, act, alpha, n, int(self.buffer_size))
+        keep, self.gram_, self.stored_X_, self.stored_t_, self.stored_alpha_, self.buffer_, self.buffer_targets_ = \
+            _decremental_step(self.gram_, self.stored_X_, self.stored_t_, act, alpha, n, int(self.buffer_size))
         lam = forgetting_factor(self.beta_memory)
         if lam != 1.0:
             # older forgotten residuals count for less: one factor λ per sample seen
             self.forgotten_n_ *= lam
             self.forgotten_rss_ *= lam
-        if not keep.all():
-            gone = ~keep
-            if lam:
-                # the forgotten samples' residuals under the model just fitted keep informing β
-                r = fit.residuals[gone]
-                self.forgotten_n_ += int(gone.sum())
-                self.forgotten_rss_ += float(r @ r)
-            self.gram_, self.stored_X_, self.stored_t_, self.stored_alpha_ = _forget(
-                self.gram_, self.stored_X_, self.stored_t_, new_alpha, keep)
-        else:
-            self.stored_alpha_ = new_alpha
-            if self.bias:
-                self.gram_ = np.ascontiguousarray(self.gram_)
+        if lam and not keep.all():
+            # the forgotten samples' residuals under the model just fitted keep informing β
+            r = fit.residuals[~keep]
+            self.forgotten_n_ += len(r)
+            self.forgotten_rss_ += float(r @ r)
         # relevance_indices_ would index a store that keeps changing: not kept online
         self.__dict__.pop("relevance_indices_", None)
-        self.buffer_, self.buffer_targets_ = _buffer_of(self.stored_X_, self.stored_t_, self.stored_alpha_)
 
     def _set_batch_solution(self, X: np.ndarray, t: np.ndarray, st: SparseBayesState, n_iter: int,
                             converged: bool) -> None:
@@ -462,6 +444,70 @@ def _grow_store(gram, X, t, alpha, x, t_new, k_new, k_nn, bias, intercept_alpha)
 
 
 @_jit
+def _open_fit(gram, X, t, alpha, x, t_new, rbf, offset, inv_sigma, gamma, k_new, k_nn, bias, intercept_alpha,
+              beta):
+    """:meth:`OnlineRVM._open` compiled: the new sample's kernel column (``rbf``: exp(−γ‖x̃_j −
+    x̃‖²) of the inputs standardised by ``offset`` and ``inv_sigma``, none if empty, as
+    :meth:`RBFKernel.__call__` computes it; else ``k_new``), the grown store
+    (:func:`_grow_store`), β (``beta``, or :func:`initial_beta` of the stored targets if NaN)
+    clipped to :func:`beta_limits`, and the sequential algorithm's setup on a copy of Φ.
+    Returns (Φ, X, t, α of the grown store, the β limits, the state's Φ, scale, usable and
+    exempt, the setup's outputs)."""
+    n, d = X.shape
+    if rbf:
+        Xn = np.empty((n, d))
+        xn = np.empty((1, d))
+        for k in range(d):
+            if offset.shape[0]:
+                xn[0, k] = (x[k] - offset[k]) * inv_sigma[k]
+                for j in range(n):
+                    Xn[j, k] = (X[j, k] - offset[k]) * inv_sigma[k]
+            else:
+                xn[0, k] = x[k]
+                for j in range(n):
+                    Xn[j, k] = X[j, k]
+        k_new = np.empty(n)
+        for j in range(n):
+            k_new[j] = np.exp(_rbf_exponent(Xn, j, xn, 0, d, gamma))
+    Phi, X_all, t_all, a_all, active, active_alpha = _grow_store(gram, X, t, alpha, x, t_new, k_new, k_nn, bias,
+                                                                 intercept_alpha)
+    if np.isnan(beta):
+        beta = _initial_beta(t_all)
+    lo, hi = _beta_limits(t_all)
+    beta = min(max(beta, lo), hi)
+    Phin = Phi.copy()
+    Mc = Phi.shape[1]
+    scale = np.empty(Mc)
+    usable = np.empty(Mc, dtype=np.bool_)
+    exempt = np.zeros(Mc, dtype=np.bool_)
+    exempt[n + 1:] = True  # the bias
+    setup = _setup(Phin, t_all, True, scale, usable, active, active_alpha, True, beta)
+    return Phi, X_all, t_all, a_all, lo, hi, Phin, scale, usable, exempt, setup
+
+
+@_jit
+def _rv_columns(gram, alpha, bias):
+    """[G[:, RVs] | 1]: the stored samples' kernel values to the RVs (the stored samples of
+    finite α, in order), then (``bias``) a column of ones."""
+    n = alpha.shape[0]
+    k = 0
+    for j in range(n):
+        if np.isfinite(alpha[j]):
+            k += 1
+    K = np.empty((n, k + bias))
+    c = 0
+    for j in range(n):
+        if np.isfinite(alpha[j]):
+            for i in range(n):
+                K[i, c] = gram[i, j]
+            c += 1
+    if bias:
+        for i in range(n):
+            K[i, k] = 1.0
+    return K
+
+
+@_jit
 def _buffer_keep(gram, rv, buffer_size):
     """Which stored samples to keep (see :meth:`OnlineRVM._select_buffer`): the candidates
     (non-RVs) in order of decreasing closeness max_r k(x_j, x_r) to the RVs, ties older
@@ -510,6 +556,18 @@ def _decremental_alpha_keep(gram, act, alpha, n, buffer_size):
     for j in range(n):
         rv[j] = np.isfinite(new_alpha[j])
     return new_alpha, _buffer_keep(gram, rv, buffer_size)
+
+
+@_jit
+def _decremental_step(gram, X, t, act, alpha, n, buffer_size):
+    """The decremental step after a sample's fit of the ``n`` stored samples (``act``,
+    ``alpha``: the sorted in-model candidates and their α): which samples to keep
+    (:func:`_decremental_alpha_keep`), the kept store (G, X, t, α; :func:`_forget`) and the
+    buffer of the kept (:func:`_buffer_of`)."""
+    new_alpha, keep = _decremental_alpha_keep(gram, act, alpha, n, buffer_size)
+    G, X_kept, t_kept, a_kept = _forget(gram, X, t, new_alpha, keep)
+    X_buf, t_buf = _buffer_of(X_kept, t_kept, a_kept)
+    return keep, G, X_kept, t_kept, a_kept, X_buf, t_buf
 
 
 @_jit
@@ -589,18 +647,3 @@ class SingleFit(NamedTuple):
     def of(cls, st: SparseBayesState, n_iter: int, converged: bool) -> "SingleFit":
         act, alpha, mu, sigma = st.result()
         return cls(act, alpha, mu, sigma, st.beta, st.L, st.residuals(), int(n_iter), bool(converged))
-
-
-class _Problem(NamedTuple):
-    """One sample's fit: candidates Φ (stored samples' kernel columns, then the bias), the
-    stored targets, the warm start (β, in-model candidates and their α in raw units), the β
-    limits and the forgotten samples' count and residual sum of squares."""
-
-    Phi: np.ndarray
-    t: np.ndarray
-    beta: float
-    active: np.ndarray
-    alpha: np.ndarray
-    limits: Tuple[float, float]
-    extra_n: float
-    extra_rss: float

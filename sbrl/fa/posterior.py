@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Tuple
 
 import numpy as np
+from numba import njit
 from scipy.linalg import solve_triangular
 from scipy.linalg.lapack import dpotrf
 
@@ -34,39 +35,139 @@ class JitterWarning(RuntimeWarning):
     to factorise it: the posterior and evidence are those of a slightly perturbed model."""
 
 
-def mean_square_and_var(t: np.ndarray) -> Tuple[float, float]:
-    """(mean(t²), var(t)); (0, 0) for an empty t."""
-    t = np.asarray(t, dtype=float)
-    if not t.size:
+@njit(cache=True)
+def _block_sum(a, lo, n):
+    """numpy's sum of a block of at most 128 terms a[lo:lo + n]: below 8 one running sum;
+    else eight interleaved sums joined as ((0+1)+(2+3))+((4+5)+(6+7)), then the remainder."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - n % 8:
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def _pairwise_sum(a, lo, n):
+    """a[lo] + … + a[lo + n − 1] in numpy's order, so that compiled code gets
+    ``np.add.reduce``'s bits (tests/test_rvm.py checks it): numpy's pairwise summation, blocks
+    of at most 128 terms (:func:`_block_sum`), a longer range the sum of its two halves split
+    at a multiple of 8. The halving is walked with an explicit stack (numba's cache cannot
+    hold a recursive function called from another module)."""
+    if n <= 128:
+        return _block_sum(a, lo, n)
+    los = np.empty(128, dtype=np.int64)
+    ns = np.empty(128, dtype=np.int64)
+    stage = np.empty(128, dtype=np.int64)  # 0: not split yet; 1: left half pending; 2: right half pending
+    left = np.empty(128)
+    top = 0
+    los[0], ns[0], stage[0] = lo, n, 0
+    while True:
+        if ns[top] > 128 and stage[top] == 0:  # split: the left half first
+            n2 = ns[top] // 2
+            n2 -= n2 % 8
+            stage[top] = 1
+            los[top + 1], ns[top + 1], stage[top + 1] = los[top], n2, 0
+            top += 1
+            continue
+        v = _block_sum(a, los[top], ns[top])
+        top -= 1
+        while top >= 0 and stage[top] == 2:  # a right half done: its range's sum is left + right
+            v = left[top] + v
+            top -= 1
+        if top < 0:
+            return v
+        left[top] = v  # a left half done: now the right half
+        stage[top] = 2
+        n2 = ns[top] // 2
+        n2 -= n2 % 8
+        los[top + 1], ns[top + 1], stage[top + 1] = los[top] + n2, ns[top] - n2, 0
+        top += 1
+
+
+@njit(cache=True)
+def _mean_square_and_var(t):
+    """(mean(t²), var(t)) of a 1-D float64 array; (0, 0) if empty."""
+    n = t.shape[0]
+    if n == 0:
         return 0.0, 0.0
-    m = float(np.add.reduce(t.ravel()) / t.size)
-    d = t.ravel() - m
-    return float(np.add.reduce(t.ravel() * t.ravel()) / t.size), float(np.add.reduce(d * d) / t.size)
+    m = _pairwise_sum(t, 0, n) / n
+    sq = np.empty(n)
+    dev = np.empty(n)
+    for i in range(n):
+        sq[i] = t[i] * t[i]
+        d = t[i] - m
+        dev[i] = d * d
+    return _pairwise_sum(sq, 0, n) / n, _pairwise_sum(dev, 0, n) / n
+
+
+@njit(cache=True)
+def _target_scale(t):
+    ms, var = _mean_square_and_var(t)
+    var = max(var, 1e-12 * max(1.0, ms))
+    return var, max(max(ms, var), 1e-12)
+
+
+@njit(cache=True)
+def _beta_limits(t):
+    var, ms = _target_scale(t)
+    return BETA_MIN_FACTOR / ms, BETA_MAX_FACTOR / var
+
+
+@njit(cache=True)
+def _initial_beta(t):
+    ms, var = _mean_square_and_var(t)
+    if var <= 1e-12 * max(1.0, ms):
+        var = ms if ms > 0 else 1.0
+    return 1.0 / (0.01 * var)
+
+
+def _as_vector(t) -> np.ndarray:
+    return np.ascontiguousarray(t, dtype=float).ravel()
+
+
+def mean_square_and_var(t: np.ndarray) -> Tuple[float, float]:
+    """(mean(t²), var(t)); (0, 0) for an empty t (any shape: taken flat)."""
+    ms, var = _mean_square_and_var(_as_vector(t))
+    return float(ms), float(var)
 
 
 def target_scale(t: np.ndarray) -> Tuple[float, float]:
     """(variance used for the β cap, mean square used for the β floor). The variance is
     floored at 1e-12 · max(1, mean t²), so that a constant target gets a large but finite β
     (an honest "almost no noise") instead of a division by zero."""
-    ms, var = mean_square_and_var(t)
-    var = max(var, 1e-12 * max(1.0, ms))
-    return var, max(ms, var, 1e-12)
+    var, ms = _target_scale(_as_vector(t))
+    return float(var), float(ms)
 
 
 def beta_limits(t: np.ndarray) -> Tuple[float, float]:
     """The range β is kept in (see BETA_MAX_FACTOR)."""
-    var, ms = target_scale(t)
-    return BETA_MIN_FACTOR / ms, BETA_MAX_FACTOR / var
+    lo, hi = _beta_limits(_as_vector(t))
+    return float(lo), float(hi)
 
 
 def initial_beta(t: np.ndarray) -> float:
     """β₀ = 1 / (0.1 · std(t))², the reference implementation's start (Tipping & Faul 2003,
     section 4). For a constant or single target, whose std is 0, the root mean square takes
     the place of the std."""
-    ms, var = mean_square_and_var(t)
-    if var <= 1e-12 * max(1.0, ms):
-        var = ms if ms > 0 else 1.0
-    return 1.0 / (0.01 * var)
+    return float(_initial_beta(_as_vector(t)))
 
 
 def clipped_initial_beta(beta_init, t: np.ndarray) -> float:

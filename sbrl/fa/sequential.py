@@ -1006,12 +1006,14 @@ def normalise_columns(Phi: np.ndarray, copy: bool = True):
 
 
 @_jit
-def _setup(Phi, t, normalise, scale, usable, active, alpha_raw, have_alpha, beta, cap):
+def _setup(Phi, t, normalise, scale, usable, active, alpha_raw, have_alpha, beta):
     """Everything a state starts from, in one compiled call: the unit-norm candidates (Φ is
-    normalised in place when ``normalise``), Φᵀt, φ_mᵀφ_m, the in-model arrays of capacity
-    ``cap`` for the bases ``active`` (at ``alpha_raw``, or each at its single-basis optimum
-    α = 1/((φᵀt)² − 1/β) for unit φ, Tipping & Faul sec. 4), and a first full recomputation."""
+    normalised in place when ``normalise``), Φᵀt, φ_mᵀφ_m, the in-model arrays for the bases
+    ``active`` (at ``alpha_raw``, or each at its single-basis optimum α = 1/((φᵀt)² − 1/β) for
+    unit φ, Tipping & Faul sec. 4) with room for max(16, 2M) of them, the cache of deleted
+    bases' rows (fits of N ≥ CACHE_MIN_N) and a first full recomputation."""
     N, Mc = Phi.shape
+    cap = max(1, min(Mc, max(16, 2 * active.shape[0])))
     if normalise:
         _normalise(Phi, scale, usable)
     c = np.dot(t, Phi)
@@ -1053,7 +1055,16 @@ def _setup(Phi, t, normalise, scale, usable, active, alpha_raw, have_alpha, beta
     fv[F_BETA] = beta
     _init_active(Phi, act, M, BT, pos, maxcos, dd)
     ok = _refresh(BT, c, dd, act, alpha, M, beta, N, tt, R, Sig, mu, z, S, Q, iv, fv)
-    return ok, c, dd, tt, act, alpha, mu, z, Sig, R, BT, pos, maxcos, S, Q, iv, fv
+    blocked = np.zeros(Mc, dtype=np.bool_)
+    # the inner products Φ_candᵀφ_j of up to CACHE_ROWS deleted bases, for their return
+    rows = min(CACHE_ROWS, Mc) if N >= CACHE_MIN_N else 0
+    cache = np.zeros((rows, Mc))
+    cache_of = np.full(Mc, -1, dtype=np.int64)
+    cache_owner = np.full(rows, -1, dtype=np.int64)
+    if rows > 0 and Mc <= GRAM_MAX_CANDIDATES:
+        iv[I_GRAM_AT] = max(GRAM_AFTER_MIN, int(GRAM_AFTER_FRACTION * Mc))
+    return (ok, c, dd, tt, act, alpha, mu, z, Sig, R, BT, pos, maxcos, S, Q, iv, fv, blocked, cache, cache_of,
+            cache_owner)
 
 
 @_jit
@@ -1107,36 +1118,39 @@ class SparseBayesState:
                  max_cosine=DEFAULT_MAX_COSINE, extra_n=0.0, extra_rss=0.0, normalised=None, copy=True):
         if normalised is None:
             Phi = np.array(Phi, dtype=float, order="C") if copy else np.ascontiguousarray(Phi, dtype=float)
-            self.scale, self.usable = np.empty(Phi.shape[1]), np.empty(Phi.shape[1], dtype=bool)
+            scale, usable = np.empty(Phi.shape[1]), np.empty(Phi.shape[1], dtype=bool)
         else:  # (scale, usable) of a Φ already normalised (shared between outputs)
-            self.scale, self.usable = normalised
-        self.Phi = Phi
+            scale, usable = normalised
+        t = np.ascontiguousarray(t, dtype=float)
+        active = np.asarray(active, dtype=np.int64).ravel()
+        if alpha is not None:
+            alpha = np.asarray(alpha, dtype=float)
+            if alpha.shape != active.shape:
+                raise ValueError("one alpha per initial basis is needed")
+        out = _setup(Phi, t, normalised is None, scale, usable, active,
+                     alpha if alpha is not None else np.zeros(0), alpha is not None, float(beta))
+        exempt = np.zeros(Phi.shape[1], dtype=bool) if exempt is None else np.asarray(exempt, dtype=bool)
+        self._adopt(Phi, t, scale, usable, exempt, max_cosine, beta_limits, extra_n, extra_rss, out)
+
+    @classmethod
+    def _from_setup(cls, Phi, t, scale, usable, exempt, max_cosine, beta_limits, extra_n, extra_rss, out):
+        """The state of what :func:`_setup` returned (``out``) for the normalised ``Phi`` and
+        ``t``: for compiled callers that run the setup themselves (the online RVM's
+        per-sample step)."""
+        st = cls.__new__(cls)
+        st._adopt(Phi, t, scale, usable, exempt, max_cosine, beta_limits, extra_n, extra_rss, out)
+        return st
+
+    def _adopt(self, Phi, t, scale, usable, exempt, max_cosine, beta_limits, extra_n, extra_rss, out) -> None:
+        self.Phi, self.t, self.scale, self.usable, self.exempt = Phi, t, scale, usable, exempt
         self.N, self.n_cand = Phi.shape
-        self.t = np.ascontiguousarray(t, dtype=float)
-        self.exempt = np.zeros(self.n_cand, dtype=bool) if exempt is None else np.asarray(exempt, dtype=bool)
         self.max_cosine = float(max_cosine)
         self.beta_limits = (float(beta_limits[0]), float(beta_limits[1]))
         self.extra_n, self.extra_rss = float(extra_n), float(extra_rss)
-        active = np.asarray(active, dtype=np.int64).ravel()
-        M = len(active)
-        if alpha is not None:
-            alpha = np.asarray(alpha, dtype=float)
-            if alpha.shape != (M,):
-                raise ValueError("one alpha per initial basis is needed")
-        cap = int(max(1, min(self.n_cand, max(16, 2 * M))))
-        out = _setup(Phi, self.t, normalised is None, self.scale, self.usable, active,
-                     alpha if alpha is not None else np.zeros(0), alpha is not None, float(beta), cap)
         (ok, self.c, self.dd, self.tt, self.act, self.alpha, self.mu, self.z, self.Sig, self.R, self.BT, self.pos,
-         self.maxcos, self.S, self.Q, self.iv, self.fv) = out
-        self.blocked = np.zeros(self.n_cand, dtype=bool)
-        # the inner products Φ_candᵀφ_j of up to CACHE_ROWS deleted bases, for their return
-        rows = min(CACHE_ROWS, self.n_cand) if self.N >= CACHE_MIN_N else 0
-        self.cache = np.zeros((rows, self.n_cand))
-        self.cache_of = np.full(self.n_cand, -1, dtype=np.int64)
-        self.cache_owner = np.full(rows, -1, dtype=np.int64)
+         self.maxcos, self.S, self.Q, self.iv, self.fv, self.blocked, self.cache, self.cache_of,
+         self.cache_owner) = out
         self.gram_formed = False
-        if rows and self.n_cand <= GRAM_MAX_CANDIDATES:
-            self.iv[I_GRAM_AT] = max(GRAM_AFTER_MIN, int(GRAM_AFTER_FRACTION * self.n_cand))
         self._after(ok, 0)
 
     def _allocate(self, cap: int) -> None:
