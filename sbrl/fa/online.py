@@ -304,9 +304,11 @@ class OnlineRVM(BaseRVM):
         else:  # NaN: the compiled step takes initial_beta of the stored targets
             beta = float(self.beta_init) if self.beta_init is not None else np.nan
         bias = bool(self.bias)
-        Phi, X_new, t_all, a_all, lo, hi, Phin, scale, usable, exempt, setup = _open_fit(
+        Phi, X_new, Xn, t_all, a_all, lo, hi, Phin, scale, usable, exempt, setup = _open_fit(
             self.gram_, self.stored_X_, self.stored_t_, self.stored_alpha_, x, float(t), rbf, offset, inv_sigma,
             gamma, k_new, k_nn, bias, float(self.intercept_alpha_), beta)
+        # the standardised inputs, for _close to hand predict its normalised RVs
+        fast_cache(self)["opened"] = (X_new, parts, Xn) if rbf else None
         self.gram_ = Phi[:, : n + 1] if bias else Phi
         self.stored_X_ = X_new
         self.stored_t_ = t_all
@@ -326,6 +328,11 @@ class OnlineRVM(BaseRVM):
         n = len(self.stored_t_)
         act, alpha = fit.act, fit.alpha
         store_solution(self, self.stored_X_, act, alpha, fit.mu, fit.sigma, n)
+        cache = fast_cache(self)
+        opened = cache.pop("opened", None)
+        if opened is not None and opened[0] is self.stored_X_:
+            # the RVs' standardised inputs (BaseRVM._rv_normalised's cache): rows of the store's
+            cache["rv"] = (self.relevance_vectors_, opened[1], opened[2][self.relevance_indices_])
         self.beta_ = fit.beta
         self.n_iter_ = fit.n_iter
         self.converged_ = fit.converged
@@ -451,24 +458,23 @@ def _open_fit(gram, X, t, alpha, x, t_new, rbf, offset, inv_sigma, gamma, k_new,
     :meth:`RBFKernel.__call__` computes it; else ``k_new``), the grown store
     (:func:`_grow_store`), β (``beta``, or :func:`initial_beta` of the stored targets if NaN)
     clipped to :func:`beta_limits`, and the sequential algorithm's setup on a copy of Φ.
-    Returns (Φ, X, t, α of the grown store, the β limits, the state's Φ, scale, usable and
-    exempt, the setup's outputs)."""
+    Returns (Φ, X, X standardised (``rbf``; else no rows), t, α of the grown store, the β
+    limits, the state's Φ, scale, usable and exempt, the setup's outputs)."""
     n, d = X.shape
+    Xn = np.empty((n + 1 if rbf else 0, d))  # the grown store's inputs, standardised (row n: x)
     if rbf:
-        Xn = np.empty((n, d))
-        xn = np.empty((1, d))
         for k in range(d):
             if offset.shape[0]:
-                xn[0, k] = (x[k] - offset[k]) * inv_sigma[k]
                 for j in range(n):
                     Xn[j, k] = (X[j, k] - offset[k]) * inv_sigma[k]
+                Xn[n, k] = (x[k] - offset[k]) * inv_sigma[k]
             else:
-                xn[0, k] = x[k]
                 for j in range(n):
                     Xn[j, k] = X[j, k]
+                Xn[n, k] = x[k]
         k_new = np.empty(n)
         for j in range(n):
-            k_new[j] = np.exp(_rbf_exponent(Xn, j, xn, 0, d, gamma))
+            k_new[j] = np.exp(_rbf_exponent(Xn, j, Xn, n, d, gamma))
     Phi, X_all, t_all, a_all, active, active_alpha = _grow_store(gram, X, t, alpha, x, t_new, k_new, k_nn, bias,
                                                                  intercept_alpha)
     if np.isnan(beta):
@@ -482,7 +488,7 @@ def _open_fit(gram, X, t, alpha, x, t_new, rbf, offset, inv_sigma, gamma, k_new,
     exempt = np.zeros(Mc, dtype=np.bool_)
     exempt[n + 1:] = True  # the bias
     setup = _setup(Phin, t_all, True, scale, usable, active, active_alpha, True, beta)
-    return Phi, X_all, t_all, a_all, lo, hi, Phin, scale, usable, exempt, setup
+    return Phi, X_all, Xn, t_all, a_all, lo, hi, Phin, scale, usable, exempt, setup
 
 
 @_jit

@@ -13,6 +13,7 @@ import warnings
 from typing import Any, Optional
 
 import numpy as np
+from numba import njit
 from sklearn.exceptions import ConvergenceWarning
 
 from ._base import BaseRVM, kernel_features, resolve_kernel, single_threaded_blas
@@ -204,27 +205,54 @@ def design_matrix(K: np.ndarray, bias: bool):
 def store_solution(est: Any, X: np.ndarray, act: np.ndarray, alpha, mu, sigma, n_kernel: int) -> None:
     """Split the sorted in-model columns into kernel bases (index < n_kernel) and the bias
     (index n_kernel), and set the learned attributes; Σ is laid out as (coef_, intercept_)."""
-    kmask = act < n_kernel
-    est.relevance_indices_ = act[kmask]
-    est.relevance_vectors_ = X[act[kmask]]
-    est.coef_ = mu[kmask]
-    est.alpha_ = alpha[kmask]
-    if est.bias:
-        k = int(kmask.sum())
-        full = np.zeros((k + 1, k + 1))
-        full[:k, :k] = sigma[np.ix_(kmask, kmask)]
-        if np.any(~kmask):
-            b = int(np.flatnonzero(~kmask)[0])
-            full[:k, k] = full[k, :k] = sigma[kmask, b]
-            full[k, k] = sigma[b, b]
-            est.intercept_ = float(mu[b])
-            est.intercept_alpha_ = float(alpha[b])
-        else:
-            est.intercept_, est.intercept_alpha_ = 0.0, np.inf
-        est.sigma_ = full
-    else:
-        est.sigma_ = sigma
-        est.intercept_, est.intercept_alpha_ = 0.0, np.inf
+    (est.relevance_indices_, est.relevance_vectors_, est.coef_, est.alpha_, est.sigma_, intercept,
+     intercept_alpha) = _split_solution(X, act, alpha, mu, sigma, n_kernel, bool(est.bias))
+    est.intercept_, est.intercept_alpha_ = float(intercept), float(intercept_alpha)
+
+
+@njit(cache=True)
+def _split_solution(X, act, alpha, mu, sigma, n_kernel, bias):
+    """:func:`store_solution`'s arrays (one compiled call: the online RVM stores a solution per
+    sample): the kernel bases' indices, inputs, μ and α, Σ laid out as (kernel bases, bias)
+    (Σ itself without ``bias``), the bias weight and its α (0 and ∞ if it is not in the
+    model). Copies only."""
+    M = act.shape[0]
+    k = 0
+    for i in range(M):
+        if act[i] < n_kernel:
+            k += 1
+    idx = np.empty(k, dtype=np.int64)  # positions of the kernel bases among the in-model columns
+    b = -1  # position of the bias
+    c = 0
+    for i in range(M):
+        if act[i] < n_kernel:
+            idx[c] = i
+            c += 1
+        elif b < 0:
+            b = i
+    rows = np.empty(k, dtype=np.int64)
+    coef = np.empty(k)
+    alpha_k = np.empty(k)
+    rv = np.empty((k, X.shape[1]))
+    for c in range(k):
+        rows[c] = act[idx[c]]
+        coef[c] = mu[idx[c]]
+        alpha_k[c] = alpha[idx[c]]
+        rv[c] = X[rows[c]]
+    intercept, intercept_alpha = 0.0, np.inf
+    if not bias:
+        return rows, rv, coef, alpha_k, sigma, intercept, intercept_alpha
+    full = np.zeros((k + 1, k + 1))
+    for i in range(k):
+        for j in range(k):
+            full[i, j] = sigma[idx[i], idx[j]]
+    if b >= 0:
+        for i in range(k):
+            full[i, k] = sigma[idx[i], b]
+            full[k, i] = sigma[idx[i], b]
+        full[k, k] = sigma[b, b]
+        intercept, intercept_alpha = mu[b], alpha[b]
+    return rows, rv, coef, alpha_k, full, intercept, intercept_alpha
 
 
 class FixedBasisRVM(BaseRVM):
