@@ -29,8 +29,9 @@ DIVERGED_FACTOR = 1e6
 
 
 def diverges(targets, max_abs_reward: float, discount: float) -> bool:
-    """Whether Bellman ``targets`` (an array, or one float) show TD divergence: any not finite, or beyond
-    :data:`DIVERGED_FACTOR` × max|r| / (1 − γ) (no bound for γ = 1 or before a reward ≠ 0)."""
+    """Whether Bellman ``targets`` (an array, or one float) show TD divergence: any not
+    finite, or beyond :data:`DIVERGED_FACTOR` × max|r| / (1 − γ) (no bound for γ = 1 or before
+    a reward ≠ 0)."""
     if isinstance(targets, float):  # one target (the online agents, once per step): no array
         biggest = abs(targets)
         if not math.isfinite(biggest):
