@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 import weakref
-from typing import Any, Dict, Tuple
+from typing import Any, Callable, Dict, Tuple
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
@@ -86,6 +86,24 @@ def fast_cache(owner: Any) -> Dict[str, Any]:
     if cache is None:
         cache = _CACHES[owner] = {}
     return cache
+
+
+def validated_once(est: BaseEstimator, check: Callable[[], Any]) -> Any:
+    """``check()``'s result, computed again only when one of ``est``'s hyperparameters is
+    another object than when it last ran: the online estimators validate in ``partial_fit``,
+    which runs once per RL step. (Parameters are replaced, not modified in place, as
+    scikit-learn's ``set_params`` does; the parameter names are read off ``__init__`` once
+    per class.)"""
+    cls = type(est)
+    names = cls.__dict__.get("_param_names")
+    if names is None:  # scikit-learn reads them off __init__'s signature: slow, so once
+        names = cls._param_names = tuple(cls._get_param_names())
+    values = tuple(getattr(est, name) for name in names)
+    cache = fast_cache(est)
+    entry = cache.get("validated")
+    if entry is None or any(a is not b for a, b in zip(values, entry[0])):
+        entry = cache["validated"] = (values, check())
+    return entry[1]
 
 
 class SnapshotMixin:

@@ -34,7 +34,8 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import NotFittedError
 
 from ..kernels import RBFKernel, make_kernel
-from ._base import SnapshotMixin, fast_cache, kernel_features, resolve_kernel, single_threaded_blas
+from ._base import (SnapshotMixin, fast_cache, kernel_features, resolve_kernel, single_threaded_blas,
+                    validated_once)
 from ._validation import check_hyper, check_X, check_y, check_Y
 from .online import OnlineRVM
 from .online import ONLINE_BIAS_NOTE, SingleFit
@@ -138,19 +139,14 @@ class MultiOutputRVM(SnapshotMixin, RegressorMixin, BaseEstimator):
         self.kernel_ = resolve_kernel(self)
 
     def _check_hyper(self) -> Any:
-        """Validate the hyperparameters, once per set of values (``partial_fit`` runs once per
-        RL step): the shared checks and the kernel's; returns the number of input features
-        the kernel fixes (None if it does not)."""
-        names = type(self).__dict__.get("_param_names")
-        if names is None:  # scikit-learn reads them off __init__'s signature: slow, so once
-            names = type(self)._param_names = tuple(self._get_param_names())
-        hyper = tuple(getattr(self, name) for name in names)
-        cache = fast_cache(self)
-        checked = cache.get("hyper")
-        if checked is None or any(a is not b for a, b in zip(hyper, checked[0])):
+        """Validate the hyperparameters (the shared checks and the kernel's), once per set of
+        values; returns the number of input features the kernel fixes (None if it does not)."""
+
+        def check():
             check_hyper(self)
-            checked = cache["hyper"] = (hyper, kernel_features(make_kernel(self.kernel, self.gamma, self.bounds)))
-        return checked[1]
+            return kernel_features(make_kernel(self.kernel, self.gamma, self.bounds))
+
+        return validated_once(self, check)
 
     def _reset(self) -> None:
         for name in ("estimators_", "n_outputs_", "kernel_", "n_iter_", "converged_", "y_is_1d_"):

@@ -67,7 +67,8 @@ import numpy as np
 from numba import njit
 
 from ..kernels import _COMPILED_MAX_ENTRIES, _COMPILED_MAX_FEATURES, RBFKernel, _rbf_exponent
-from ._base import BaseRVM, fast_cache, kernel_features, resolve_kernel, single_threaded_blas
+from ._base import (BaseRVM, fast_cache, kernel_features, resolve_kernel, single_threaded_blas,
+                    validated_once)
 from ._validation import check_hyper, check_X, check_y
 from .posterior import _beta_limits, _initial_beta
 from .rvm import _DOC_STOP, DEFAULT_MAX_ITER, _warn_unconverged, doc_common, store_solution
@@ -239,18 +240,7 @@ class OnlineRVM(BaseRVM):
 
     def _prepare(self) -> None:
         """Validate hyperparameters and create the empty memory on first use."""
-        hyper = (self.max_iter, self.tol, self.bias, self.beta_init, self.buffer_size, self.beta_memory,
-                 self.beta_schedule, self.max_cosine)
-        cache = fast_cache(self)
-        checked = cache.get("hyper")
-        if checked is None or any(a is not b for a, b in zip(hyper, checked)):
-            # validated once per set of values (partial_fit runs once per RL step)
-            check_hyper(self)
-            l = self.buffer_size
-            if isinstance(l, bool) or not isinstance(l, (int, np.integer)) or l < 0:
-                raise ValueError(f"buffer_size must be an integer >= 0 (got {l!r})")
-            forgetting_factor(self.beta_memory)  # validates
-            cache["hyper"] = hyper
+        validated_once(self, self._check_hyper)
         if not hasattr(self, "stored_X_"):
             self.kernel_ = resolve_kernel(self)
             self.n_features_in_ = kernel_features(self.kernel_)
@@ -266,6 +256,13 @@ class OnlineRVM(BaseRVM):
             self.forgotten_rss_ = 0.0
         elif not hasattr(self, "kernel_"):
             self.kernel_ = resolve_kernel(self)
+
+    def _check_hyper(self) -> None:
+        check_hyper(self)
+        l = self.buffer_size
+        if isinstance(l, bool) or not isinstance(l, (int, np.integer)) or l < 0:
+            raise ValueError(f"buffer_size must be an integer >= 0 (got {l!r})")
+        forgetting_factor(self.beta_memory)  # validates
 
     def _refresh_targets(self) -> None:
         """stored_t_ ← the current predictive mean at the stored inputs. The kernel values
