@@ -44,8 +44,9 @@ PAPER_SIZE = {11: 10, 21: 20, 41: 40, 101: 100}
 COLOR = {11: "C0", 21: "C1", 41: "C2", 101: "C3"}
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
 PAPER_NOTES_RUNS = ("the 40 paper runs of the primary reading and the 40 of chain_kernel_relative "
-                    "(4 sizes × 10 seeds each) of 2026-12-16")
-PAPER_NOTES_COMMITS = ("769ffeb", "3340046", "2782f5b")
+                    "(4 sizes × 10 seeds each) of 2026-12-16, re-run on 2026-12-22 (commit d08cb2c, a fresh "
+                    "clone into an empty store) with identical data")
+PAPER_NOTES_COMMITS = ("769ffeb", "3340046", "2782f5b", "d08cb2c")
 PAPER_NOTES = """\
 - **No divergence under the primary reading.** With the kernel width fixed in states
   (neighbouring states k = 0.41 at every size) the final Q stays near the feasible range

@@ -36,29 +36,41 @@ ARMS = ("morvm_egreedy", "morvm_softmax", "gptd")
 LABELS = {"morvm_egreedy": "moRVM-RL, ε-greedy", "morvm_softmax": "moRVM-RL, softmax", "gptd": "online GPTD"}
 PAPER_RVS = {"morvm_egreedy": (19.6, 14, 25), "morvm_softmax": (17.5, 8, 28)}  # mean, min, max
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 30 primary-reading paper runs of 2026-12-15 (commit 3123879) and the readings' runs"
+PAPER_NOTES_RUNS = ("the 80 paper runs of 2026-12-22 (commit d08cb2c): 30 of the primary reading, 30 of "
+                    "walls_clipped, 20 of guard_loose")
+PAPER_NOTES_COMMITS = ("d08cb2c",)
 PAPER_NOTES = """\
 - **moRVM-RL learns part of the task and then diverges** (primary reading: absorbing walls,
-  the reference implementation's guard): by episode 200 its greedy policy earns 46%
-  (ε-greedy) and 64% (softmax) of the reference controller's reward, and less at the end
-  (32%, 58%). Its final Q leaves the feasible [0, 100] in 9 and 10 runs of 10 (median
-  max |Q| 330), with RV pairs at kernel values up to 0.99 and weights up to 6e3: the TD fit
-  of near-collinear RVs diverges, as on the chain.
-- **Its RV counts match the dissertation's**: 17.5 (ε-greedy) and 20.0 (softmax) during
+  the reference implementation's guard): by episode 200 its greedy policy earns 72%
+  (ε-greedy) and 54% (softmax) of the reference controller's reward, and less at the end
+  (35%, 42%). Its final Q leaves the feasible [0, 100] in 9 runs of 10 with either selection
+  (median max |Q| 1.9e3 and 311), with RV pairs at kernel values up to 0.98 and weights up
+  to 2.4e4: the TD fit of near-collinear RVs diverges, as on the chain.
+- **Its RV counts match the dissertation's**: 17.7 (ε-greedy) and 17.9 (softmax) during
   training against 19.6 and 17.5, inside the published ranges.
 - **Online GPTD learns** (99% of the reference at the end) with 60 bases, against the
   text's "unsuccessful learning" with 41-45: C-3.4-gptd-fails fails under the primary
   reading. GPTD's kernel width is ours (γ_k = 1, as the moRVM arms); the text gives none.
-- **Walls the marble can leave** (`walls_clipped`, 30 runs) help ε-greedy (80% of the
-  reference by episode 200, 54% at the end; final Q outside the feasible range in 5 of 10
-  runs) and not softmax (39%, then 30%, diverged in 10 of 10, max |Q| 2e4): C-3.4-morvm-
-  learns still fails (0.39 [0.16, 0.64] for the worse selection). RV counts stay inside the
-  published ranges (18.5, 18.1) and GPTD still learns (100%, 65 bases).
+- **Walls the marble can leave** (`walls_clipped`, 30 runs) help ε-greedy (78% of the
+  reference by episode 200, 61% at the end; final Q outside the feasible range in 6 of 10
+  runs) and not softmax (39% by episode 200 and at the end, outside the range in 10 of 10,
+  median max |Q| 1.7e3): C-3.4-morvm-learns still fails (0.39 [0.22, 0.57] for the worse
+  selection). RV counts stay inside the published ranges (18.6, 19.1) and GPTD still learns
+  (100%, 65 bases).
 - **The stricter near-duplicate guard** (`guard_loose`, cosine 0.99) is the reading that
-  matters most: by episode 200 ε-greedy earns 84% and softmax 77% of the reference, the
-  largest kernel value between two RVs falls to 0.90-0.94 and fewer runs diverge (3 and 9 of
-  10). C-3.4-morvm-learns becomes inconclusive, 0.77 [0.66, 0.85] against 0.8; the RV
-  counts (16.0, 15.7) stay inside the published ranges.
+  matters most: by episode 200 ε-greedy earns 83% and softmax 81% of the reference, the
+  largest kernel value between two RVs falls to 0.92-0.96 and fewer runs end outside the
+  feasible range (2 and 6 of 10). C-3.4-morvm-learns becomes inconclusive, 0.81 [0.68, 0.87]
+  against 0.8; the RV counts (16.1, 16.0) stay inside the published ranges.
+- **Another machine, other trajectories, the same verdicts.** The runs of 2026-12-15
+  (commit 3123879, an earlier machine and install of this project) gave these nine rows the
+  same verdicts with other moRVM-RL numbers (primary: 46% and 64% by episode 200;
+  guard_loose: 0.77 [0.66, 0.85]). That commit re-run here follows this machine's
+  trajectory (seed 0, ε-greedy: the same RV counts episode by episode as the run rendered
+  above, from episode 1 on), so the difference is the environment's arithmetic (BLAS
+  kernels picked for the CPU, or the library builds installed then), not the code; GPTD's
+  runs are the same in both. fig-3.3's runs, re-run on 2026-12-22, match 2026-12-16's bit
+  for bit.
 """
 PAPER_GPTD_BASES = (41, 45)
 # "keeps 41-45 bases" (pp. 47-48) is read as a final dictionary within ±25% of that range
@@ -158,7 +170,7 @@ def report(runs):
     for arm in stats:
         stats[arm]["q_range"] = q_range.get(arm)
     return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats, runs),
-                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
+                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS))
 
 
 def _pct(x):
