@@ -65,11 +65,11 @@ PAPER_NOTES = """\
 - **Another machine, other trajectories, the same verdicts.** The runs of 2026-12-15
   (commit 3123879, an earlier machine and install of this project) gave these nine rows the
   same verdicts with other moRVM-RL numbers (primary: 46% and 64% by episode 200;
-  guard_loose: 0.77 [0.66, 0.85]). That commit re-run here follows this machine's
-  trajectory (seed 0, ε-greedy: the same RV counts episode by episode as the run rendered
-  above, from episode 1 on), so the difference is the environment's arithmetic (BLAS
-  kernels picked for the CPU, or the library builds installed then), not the code; GPTD's
-  runs are the same in both. fig-3.3's runs, re-run on 2026-12-22, match 2026-12-16's bit
+  guard_loose: 0.77 [0.66, 0.85]). That commit re-run here gives this machine's run (seed 0,
+  ε-greedy: every logged metric but the timings equal, episode by episode, to the run
+  rendered above; the 2026-12-15 run differs from episode 1 on), so the difference is the
+  environment's arithmetic (BLAS kernels picked for the CPU, or the library builds
+  installed then), not the code; GPTD's runs are the same in both. fig-3.3's runs, re-run on 2026-12-22, match 2026-12-16's bit
   for bit.
 """
 PAPER_GPTD_BASES = (41, 45)
