@@ -69,8 +69,7 @@ PAPER_NOTES = """\
   ε-greedy: every logged metric but the timings equal, episode by episode, to the run
   rendered above; the 2026-12-15 run differs from episode 1 on), so the difference is the
   environment's arithmetic (BLAS kernels picked for the CPU, or the library builds
-  installed then), not the code; GPTD's runs are the same in both. fig-3.3's runs, re-run on 2026-12-22, match 2026-12-16's bit
-  for bit.
+  installed then), not the code; GPTD's runs are the same in both.
 """
 PAPER_GPTD_BASES = (41, 45)
 # "keeps 41-45 bases" (pp. 47-48) is read as a final dictionary within ±25% of that range
