@@ -2,11 +2,12 @@
 the protocol of Tipping (2001), "Sparse Bayesian learning and the relevance vector machine",
 JMLR 1:211-244, Table 2.
 
-    python bench/bench_friedman.py [--problems friedman1 friedman2 friedman3] [--draws 10]
-                                   [--sections accuracy speed] [--out bench/results/friedman.md]
-                                   [--blas-threads N]
+    python bench/bench_friedman.py [--problems friedman1 friedman2 friedman3] [--draws 100]
+                                   [--svr-draws 10] [--sections accuracy speed]
+                                   [--out bench/results/friedman.md] [--blas-threads N]
 
-Data (per problem, draw k = 0 .. draws-1, seed k):
+Data (per problem, draw k = 0 .. draws-1, seed k; 100 draws, Tipping's 100 repetitions — the
+two RVMs on every draw, SVR, whose grid search takes ~25 s a draw, on the first ``--svr-draws``):
 - ``sklearn.datasets.make_friedman1/2/3``; Friedman #1 with its default 10 inputs (5 relevant).
 - 240 training points, ``make_friedmanX(240, noise=sd, random_state=k)``, with Gaussian noise
   of standard deviation sd = 1.0 for #1 and, for #2 and #3, a 3:1 signal-to-noise ratio in
@@ -68,6 +69,15 @@ cond(C), and smaller differences could not decide the comparison with EMRVR), wi
 Targets (PASS/FAIL, printed): sbrl MSE ≤ 1.03 × EMRVR MSE (means over draws, per problem);
 sbrl evidence ≥ EMRVR evidence on the same kernel (per draw, within 1e-6·|L|).
 
+Diagnosis of the evidence comparison (printed, not a target) — both RVMs end in a local
+maximum of L, and which one is partly chance and partly the model class:
+- sbrl refitted from PERTURBED_STARTS initial β's, β₀·(1 + PERTURBATION·z), z ~ N(0, 1): the
+  spread of the optima that rounding-level changes of the start lead to, and whether
+  EMRVR's L lies above their median;
+- the largest cosine between two of EMRVR's kernel bases: EMRVR has no near-duplicate
+  guard, and a model with a pair above sbrl's ``max_cosine`` is one sbrl never builds;
+- sbrl with the guard off (``max_cosine=1``), the same model class as EMRVR's.
+
 Speed section (Friedman #1, the γ chosen for draw 0): at N = 1000 training points, the fit
 time of sbrl (best of 3) against EMRVR (1 fit), target ratio ≥ 20×; at N = 5000, sbrl's fit
 time (target ≤ 10 s) and peak memory (target ≤ 1 GiB), in fresh subprocesses of this
@@ -108,6 +118,8 @@ from sklearn.preprocessing import StandardScaler  # noqa: E402
 from sklearn.svm import SVR  # noqa: E402
 
 from sbrl.fa import RVM  # noqa: E402
+from sbrl.fa.posterior import clipped_initial_beta  # noqa: E402
+from sbrl.fa.sequential import DEFAULT_MAX_COSINE  # noqa: E402
 from _emrvr import fit_emrvr_timed  # noqa: E402  (bench/, the script's own folder)
 
 N_TRAIN, N_TEST = 240, 1000  # Tipping (2001), Table 2: 240 training, 1000 test examples
@@ -125,6 +137,9 @@ MSE_FACTOR = 1.03
 EVIDENCE_REL_TOL = 1e-6
 SPEED_N, SPEED_RATIO = 1000, 20.0
 BIG_N, BIG_SECONDS, BIG_MEMORY_MIB = 5000, 10.0, 1024.0
+#: Diagnosis of the per-draw evidence comparison: sbrl refitted from PERTURBED_STARTS initial
+#: β's a relative PERTURBATION apart (a few thousand units in the last place).
+PERTURBED_STARTS, PERTURBATION = 20, 1e-12
 
 #: Tipping (2001), Table 2 (means over 100 repetitions): (error, number of vectors).
 #: NOT verified against the paper here: the search tool found the paper but not its table text.
@@ -280,9 +295,9 @@ def scored_fit(m, Phi, alpha, y, Xt, ft, n_basis: int, seconds: float, extra) ->
                evidence=log_evidence(Phi, y, alpha, m.beta_), extra=extra)
 
 
-def fit_sbrl(X, y, Xt, ft, gamma) -> Fit:
+def fit_sbrl(X, y, Xt, ft, gamma, **params) -> Fit:
     t0 = time.perf_counter()
-    m = RVM(gamma=gamma, bias=True).fit(X, y)
+    m = RVM(gamma=gamma, bias=True, **params).fit(X, y)
     dt = time.perf_counter() - t0
     Phi, alpha, w, has_bias = sbrl_design(m, X)
     recon = float(np.max(np.abs(Phi @ w - m.predict(X)))) / max(float(np.std(y)), 1e-300)
@@ -324,7 +339,37 @@ def fit_emrvr(X, y, Xt, ft, gamma) -> Fit:
     mu = m.beta_ * np.linalg.solve(H, Phi.T @ y)
     checks["mu_fit_diff"] = float(np.max(np.abs(Phi @ mu - Phi @ w))) / scale_y
     checks.update(beta=float(m.beta_), tol=float(m.tol), max_iter=int(m.max_iter))
+    checks["max_cosine"] = largest_cosine(Phi[:, : len(m.relevance_)])
     return scored_fit(m, Phi, alpha, y, Xt, ft, len(m.relevance_) + int(bias), dt, checks)
+
+
+def largest_cosine(K_cols: np.ndarray) -> float:
+    """The largest cosine between two of the columns (kernel bases) of a model: a model
+    with one above sbrl's ``max_cosine`` is one that its near-duplicate guard never builds."""
+    if K_cols.shape[1] < 2:
+        return float("nan")
+    U = K_cols / np.linalg.norm(K_cols, axis=0)
+    C = U.T @ U
+    np.fill_diagonal(C, -np.inf)
+    return float(C.max())
+
+
+def perturbed_evidence(X, y, Xt, ft, gamma, n_starts: int, seed: int) -> np.ndarray:
+    """The independent log evidence of ``n_starts`` sbrl fits that differ only in the initial
+    noise precision, β₀ × (1 + PERTURBATION·z), z ~ N(0, 1): how far apart rounding-level
+    changes of the start put the local optimum that the sequential algorithm reaches."""
+    b0 = clipped_initial_beta(None, y)
+    z = np.random.default_rng(seed).standard_normal(n_starts)
+    return np.array([fit_sbrl(X, y, Xt, ft, gamma, beta_init=b0 * (1.0 + PERTURBATION * zj)).evidence for zj in z])
+
+
+def evidence_margin(L: np.ndarray, L_emrvr: np.ndarray):
+    """Per-draw comparison with EMRVR's evidence: (draws with L ≥ L_EMRVR within
+    EVIDENCE_REL_TOL·|L_EMRVR|, the differences L − L_EMRVR, their standard error)."""
+    d = L - L_emrvr
+    wins = int(np.sum(d >= -EVIDENCE_REL_TOL * np.abs(L_emrvr)))
+    se = d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
+    return wins, d, se
 
 
 def svr_grid(y) -> Dict[str, np.ndarray]:
@@ -361,10 +406,32 @@ def choose_gamma_rvm(X, y, folds):
     return float(RVM_GAMMAS[int(np.argmin(cv))]), np.asarray(cv)
 
 
+def diagnose_evidence(rows, Le: np.ndarray, rep: Report) -> None:
+    """Not a target: what the per-draw comparison of two local optima is worth (see the
+    module docstring); the per-draw values are in the table above."""
+    n = len(rows)
+    Lp = [r["perturbed"] for r in rows]
+    spread = np.array([p.max() - p.min() for p in Lp])
+    above = int(sum(Le[k] > np.median(Lp[k]) for k in range(n)))
+    cos = np.array([r["EMRVR"].extra["max_cosine"] for r in rows])
+    outside = int(np.sum(cos > DEFAULT_MAX_COSINE))
+    wins, d, se = evidence_margin(np.array([r["sbrl_open"].evidence for r in rows]), Le)
+    mo, me = np.mean([r["sbrl_open"].mse for r in rows]), np.mean([r["EMRVR"].mse for r in rows])
+    rep.md(f"  - Diagnosis (not a target). Perturbed starts ({PERTURBED_STARTS} initial β's, "
+           f"β₀·(1 + {PERTURBATION:g}·z)): sbrl's L spreads over {np.median(spread):.2f} nats (median over "
+           f"draws; max {spread.max():.2f}; all starts within 0.01 nats on {int(np.sum(spread <= 0.01))}/{n} "
+           f"draws); EMRVR's L is above the median of sbrl's perturbed fits on {above}/{n} draws.")
+    rep.md(f"  - EMRVR's model holds two kernel bases with a cosine above sbrl's max_cosine "
+           f"{DEFAULT_MAX_COSINE:g} on {outside}/{n} draws. sbrl with the guard off (max_cosine=1, EMRVR's "
+           f"model class): evidence ≥ EMRVR's on {wins}/{n} draws (mean L − L_EMRVR {d.mean():+.3f} ± "
+           f"{se:.2f} s.e.; min {d.min():+.3f}); "
+           f"test MSE {fmt(mo)}, {mo / me:.3f}× EMRVR's.")
+
+
 # ----------------------------------------------------------------------------------------
 # Accuracy section (Tipping 2001, Table 2)
 # ----------------------------------------------------------------------------------------
-def accuracy_problem(problem: Problem, n_draws: int, rep: Report):
+def accuracy_problem(problem: Problem, n_draws: int, n_svr: int, rep: Report):
     sd_f = noise_free_std(problem)
     sd = train_noise_sd(problem)
     rep.md()
@@ -372,7 +439,8 @@ def accuracy_problem(problem: Problem, n_draws: int, rep: Report):
     rep.md()
     how = "fixed" if problem.noise_sd is not None else "std(f)/3, a 3:1 signal-to-noise ratio"
     rep.md(f"std of the noise-free target over {STD_SAMPLE} points (seed {STD_SEED}): {sd_f:.6g}; "
-           f"training noise sd = {sd:.6g} ({how}); {n_draws} draws of {N_TRAIN} train / {N_TEST} noise-free test.")
+           f"training noise sd = {sd:.6g} ({how}); {n_draws} draws of {N_TRAIN} train / {N_TEST} noise-free test "
+           f"(SVR on the first {min(n_svr, n_draws)}).")
     rows = []
     t_problem = time.perf_counter()
     for k in range(n_draws):
@@ -384,15 +452,17 @@ def accuracy_problem(problem: Problem, n_draws: int, rep: Report):
         res = {"gamma": gamma, "gamma_edge": gamma in (RVM_GAMMAS[0], RVM_GAMMAS[-1]), "cv": cv}
         res["sbrl"] = fit_sbrl(X, y, Xt, ft, gamma)
         res["EMRVR"] = fit_emrvr(X, y, Xt, ft, gamma)
+        res["sbrl_open"] = fit_sbrl(X, y, Xt, ft, gamma, max_cosine=1.0)
+        res["perturbed"] = perturbed_evidence(X, y, Xt, ft, gamma, PERTURBED_STARTS, TEST_SEED_OFFSET + k)
         t1 = time.perf_counter()
-        res["SVR"] = fit_svr(X, y, Xt, ft, folds)
+        res["SVR"] = fit_svr(X, y, Xt, ft, folds) if k < n_svr else None
         t_svr = time.perf_counter() - t1
         rows.append(res)
         s, e, v = res["sbrl"], res["EMRVR"], res["SVR"]
         rep.progress(
             f"{problem.name} draw {k}: γ={gamma:.3g}{' (grid edge)' if res['gamma_edge'] else ''} "
             f"[RVM CV {t_cv:.1f} s, SVR grid {t_svr:.1f} s] MSE sbrl {fmt(s.mse)} / EMRVR {fmt(e.mse)} / "
-            f"SVR {fmt(v.mse)}; #basis {s.n_basis}/{e.n_basis}/{v.n_basis}; "
+            f"SVR {fmt(v.mse if v else None)}; #basis {s.n_basis}/{e.n_basis}/{v.n_basis if v else '—'}; "
             f"L sbrl {s.evidence:.2f} (own {s.extra['own_L']:.2f}) EMRVR {e.evidence:.2f}; "
             f"total {time.perf_counter() - t_problem:.0f} s"
         )
@@ -406,7 +476,9 @@ def summarise_problem(problem: Problem, rows, rep: Report):
     rep.md("| method | test MSE (mean ± s.e.) | #basis mean | fit time mean (s) | log evidence mean | notes |")
     rep.md("|:--|--:|--:|--:|--:|:--|")
     for name in methods:
-        fits = [r[name] for r in rows]
+        fits = [r[name] for r in rows if r[name] is not None]
+        if not fits:  # SVR with --svr-draws 0
+            continue
         ev = [f.evidence for f in fits]
         note = ""
         if name == "sbrl":
@@ -417,7 +489,7 @@ def summarise_problem(problem: Problem, rows, rep: Report):
         elif name == "EMRVR":
             note = "γ from the sbrl CV"
         else:
-            note = "γ, C, ε by GridSearchCV"
+            note = f"γ, C, ε by GridSearchCV; the first {len(fits)} draws"
         rep.md(
             f"| {labels[name]} | {mean_se([f.mse for f in fits])} | {np.mean([f.n_basis for f in fits]):.1f} | "
             f"{np.mean([f.seconds for f in fits]):.3f} | {fmt(np.mean(ev)) if name != 'SVR' else '—'} | {note} |"
@@ -428,20 +500,30 @@ def summarise_problem(problem: Problem, rows, rep: Report):
 
     rep.md()
     rep.md("Per draw: #basis counts the bias when it is in the model (SVR: support vectors). "
-           "L = independent log evidence on the raw-kernel design; `own` = sbrl's log_marginal_likelihood_.")
+           "L = independent log evidence on the raw-kernel design; `own` = sbrl's log_marginal_likelihood_; "
+           f"`perturbed` = L of sbrl from {PERTURBED_STARTS} perturbed initial β's (min / median / max); "
+           "`guard off` = L of sbrl with max_cosine=1; `cos EMRVR` = the largest cosine between two of "
+           f"EMRVR's kernel bases (`>`: above sbrl's max_cosine {DEFAULT_MAX_COSINE:g}).")
     rep.md()
     rep.md("| draw | γ | MSE sbrl | MSE EMRVR | MSE SVR | #b sbrl | #b EMRVR | #b SVR | L sbrl | L sbrl own | "
-           "L EMRVR | sbrl n_iter / converged_ | SVR γ, C/std, ε/std |")
-    rep.md("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|:--|:--|")
+           "L EMRVR | L sbrl perturbed | L sbrl guard off | cos EMRVR | sbrl n_iter / converged_ | "
+           "SVR γ, C/std, ε/std |")
+    rep.md("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|:--|:--|")
     for k, r in enumerate(rows):
-        s, e, v = r["sbrl"], r["EMRVR"], r["SVR"]
-        p = v.extra["params"]
-        edge = f" (edge: {', '.join(v.extra['edge'])})" if v.extra["edge"] else ""
+        s, e, v, o, Lp = r["sbrl"], r["EMRVR"], r["SVR"], r["sbrl_open"], r["perturbed"]
+        mse_svr, nb_svr, svr_params = "—", "—", "—"
+        if v is not None:
+            p = v.extra["params"]
+            edge = f" (edge: {', '.join(v.extra['edge'])})" if v.extra["edge"] else ""
+            mse_svr, nb_svr = fmt(v.mse), v.n_basis
+            svr_params = f"{p['gamma']:.3g}, {p['C/std']:.3g}, {p['eps/std']:.3g}{edge}"
+        c = e.extra["max_cosine"]
         rep.md(
             f"| {k} | {r['gamma']:.3g}{'*' if r['gamma_edge'] else ''} | {fmt(s.mse)} | {fmt(e.mse)} | "
-            f"{fmt(v.mse)} | {s.n_basis} | {e.n_basis} | {v.n_basis} | {s.evidence:.3f} | "
-            f"{s.extra['own_L']:.3f} | {e.evidence:.3f} | {s.extra['n_iter']} / {s.extra['converged']} | "
-            f"{p['gamma']:.3g}, {p['C/std']:.3g}, {p['eps/std']:.3g}{edge} |"
+            f"{mse_svr} | {s.n_basis} | {e.n_basis} | {nb_svr} | {s.evidence:.3f} | "
+            f"{s.extra['own_L']:.3f} | {e.evidence:.3f} | {Lp.min():.2f} / {np.median(Lp):.2f} / {Lp.max():.2f} | "
+            f"{o.evidence:.3f} | {'>' if c > DEFAULT_MAX_COSINE else ''}{c:.5f} | "
+            f"{s.extra['n_iter']} / {s.extra['converged']} | {svr_params} |"
         )
     if any(r["gamma_edge"] for r in rows):
         rep.md("\n`*`: γ at the edge of RVM_GAMMAS — widen the grid.")
@@ -465,10 +547,11 @@ def summarise_problem(problem: Problem, rows, rep: Report):
                     f"(= {fmt(MSE_FACTOR * me)}; ratio {ms / me:.3f})")]
     Ls = np.array([r["sbrl"].evidence for r in rows])
     Le = np.array([r["EMRVR"].evidence for r in rows])
-    wins = int(np.sum(Ls >= Le - EVIDENCE_REL_TOL * np.abs(Le)))
+    wins, d, se = evidence_margin(Ls, Le)
     ok.append(rep.check(wins == len(rows),
                         f"{problem.title}: sbrl evidence ≥ EMRVR evidence on the same kernel in {wins}/{len(rows)} "
-                        f"draws (mean L_sbrl − L_EMRVR = {np.mean(Ls - Le):+.3f}; min {np.min(Ls - Le):+.3f})"))
+                        f"draws (mean L_sbrl − L_EMRVR = {d.mean():+.3f} ± {se:.2f} s.e.; min {d.min():+.3f})"))
+    diagnose_evidence(rows, Le, rep)
     Lo = np.array([r["sbrl"].extra["own_L"] for r in rows])
     gap = float(np.max(np.abs(Lo - Ls) / np.maximum(1.0, np.abs(Ls))))
     ok.append(rep.check(gap <= EVIDENCE_REL_TOL,
@@ -592,7 +675,7 @@ def machine_info(rep: Report, args) -> None:
            f"SVR grid γ {', '.join(f'{g:.3g}' for g in SVR_GAMMAS)} × C/std(y) {', '.join(f'{c:g}' for c in SVR_C_REL)}"
            f" × ε/std(y) {', '.join(f'{c:g}' for c in SVR_EPS_REL)} (5-fold CV on the training data)")
     rep.md(f"- Tipping (2001) Table 2 numbers are quoted, not verified here (the paper's table text was not "
-           f"reachable); he used 100 repetitions, this run {args.draws} draws.")
+           f"reachable); he used 100 repetitions, this run {args.draws} draws (SVR {min(args.svr_draws, args.draws)}).")
 
 
 def main(argv=None) -> int:
@@ -602,7 +685,8 @@ def main(argv=None) -> int:
         return 0
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problems", nargs="+", choices=list(PROBLEMS), default=list(PROBLEMS))
-    ap.add_argument("--draws", type=int, default=10)
+    ap.add_argument("--draws", type=int, default=100, help="draws per problem (Tipping: 100 repetitions)")
+    ap.add_argument("--svr-draws", type=int, default=10, help="SVR (a ~25 s grid search) on the first N draws")
     ap.add_argument("--sections", nargs="+", choices=["accuracy", "speed"], default=["accuracy", "speed"])
     ap.add_argument("--out", type=Path, default=REPO / "bench" / "results" / "friedman.md")
     ap.add_argument("--blas-threads", type=int, default=None, help="cap BLAS/OpenMP threads (default: library default)")
@@ -624,7 +708,7 @@ def main(argv=None) -> int:
     gamma0 = None
     if "accuracy" in args.sections:
         for name in args.problems:
-            rows, ok = accuracy_problem(PROBLEMS[name], args.draws, rep)
+            rows, ok = accuracy_problem(PROBLEMS[name], args.draws, args.svr_draws, rep)
             checks += ok
             if name == "friedman1":
                 gamma0 = rows[0]["gamma"]

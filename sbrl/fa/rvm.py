@@ -97,6 +97,11 @@ class RVM(BaseRVM):
     add is the candidate with the largest normalised |φᵀt| at its optimal α — the paper's
     initialisation.
 
+    The fit ends in a local maximum of L. With a wide kernel many candidates are nearly
+    collinear, and which maximum the one-basis-at-a-time path reaches can then depend on
+    rounding: on Friedman #3, initial β's a relative 1e-12 apart end up to 25 nats apart
+    (``bench/bench_friedman.py``, whose results also compare these optima with EM's).
+
     Parameters
     ----------"""
         + doc_common()
