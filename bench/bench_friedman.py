@@ -53,8 +53,9 @@ finite; EMRVR: len(relevance_) + 1 if bias_used (its relevance_ indexes the kern
 only, the bias is column 0 of Phi_/alpha_/mu_); SVR: len(support_), whose intercept is not
 a basis); wall time of the final fit only (not the CV); for the two RVMs the log evidence
     L = log N(t | 0, β⁻¹I + Φ A⁻¹ Φᵀ)
-computed by :func:`log_evidence` from the N × N covariance (Cholesky), independently of
-either implementation, on the same design for both: the raw kernel columns k(·, x_n) plus a
+computed by :func:`log_evidence` (a QR factorisation of the stacked design [√βΦ; √A], the
+most accurate of the forms tried; its docstring), independently of either implementation's
+code, on the same design for both: the raw kernel columns k(·, x_n) plus a
 column of ones. Bases outside a model have α = ∞ and drop out of Φ A⁻¹ Φᵀ, so evaluating on
 the kept columns is the same as on the full N × (N + 1) design. sbrl's α are in raw units
 (``alpha_``, ``intercept_alpha_``); EMRVR works on K / s with s = sqrt(ΣK / N²) (its
@@ -62,8 +63,8 @@ the kept columns is the same as on the full N × (N + 1) design. sbrl's α are i
 designs are checked: sbrl's and EMRVR's predictions are reconstructed from the design and
 their weights, EMRVR's stored Phi_ is compared with the rebuilt one, and EMRVR's μ is
 recomputed from (Φ, α, β). sbrl's own ``log_marginal_likelihood_`` is shown beside the
-independent value (they must agree, to 1e-6 relative: rounding in either grows with
-cond(C), and smaller differences could not decide the comparison with EMRVR), with its
+independent value (they must agree, to 1e-6 relative: smaller differences could not
+decide the comparison with EMRVR), with its
 ``n_iter_`` and ``converged_`` (None when the attribute does not exist).
 
 Targets (PASS/FAIL, printed): sbrl MSE ≤ 1.03 × EMRVR MSE (means over draws, per problem);
@@ -75,8 +76,12 @@ maximum of L, and which one is partly chance and partly the model class:
   spread of the optima that rounding-level changes of the start lead to, and whether
   EMRVR's L lies above their median;
 - the largest cosine between two of EMRVR's kernel bases: EMRVR has no near-duplicate
-  guard, and a model with a pair above sbrl's ``max_cosine`` is one sbrl never builds;
-- sbrl with the guard off (``max_cosine=1``), the same model class as EMRVR's.
+  guard, and sbrl's RVM by default refuses only copies equal to rounding (``max_cosine``
+  1 − 1e-9); a model with a pair above the
+  reference's alignment test (``max_cosine`` 1 − 1e-3, what the chapter configs use) is one
+  that sbrl with that guard never builds;
+- sbrl with the reference's guard (``max_cosine=REFERENCE_MAX_COSINE``), the narrower model
+  class of the chapter configs.
 
 Speed section (Friedman #1, the γ chosen for draw 0): at N = 1000 training points, the fit
 time of sbrl (best of 3) against EMRVR (1 fit), target ratio ≥ 20×; at N = 5000, sbrl's fit
@@ -119,7 +124,7 @@ from sklearn.svm import SVR  # noqa: E402
 
 from sbrl.fa import RVM  # noqa: E402
 from sbrl.fa.posterior import clipped_initial_beta  # noqa: E402
-from sbrl.fa.sequential import DEFAULT_MAX_COSINE  # noqa: E402
+from sbrl.fa.sequential import REFERENCE_MAX_COSINE  # noqa: E402
 from _emrvr import fit_emrvr_timed  # noqa: E402  (bench/, the script's own folder)
 
 N_TRAIN, N_TEST = 240, 1000  # Tipping (2001), Table 2: 240 training, 1000 test examples
@@ -232,24 +237,25 @@ def draw_data(problem: Problem, seed: int, noise_sd: float, n_train: int = N_TRA
 # ----------------------------------------------------------------------------------------
 def log_evidence(Phi_used: np.ndarray, t: np.ndarray, alpha: np.ndarray, beta: float) -> float:
     """log N(t | 0, C), C = β⁻¹I + Φ A⁻¹ Φᵀ — the marginal likelihood ("evidence") that the
-    RVM maximises over α and β (Tipping 2001) — from the N × N covariance: no Woodbury
-    identity, nothing shared with either implementation. ``Phi_used`` (N, M) holds the bases in the model (α < ∞)."""
+    RVM maximises over α and β (Tipping 2001) — written here, sharing no code with either
+    implementation. ``Phi_used`` (N, M) holds the bases in the model (α < ∞).
+
+    Evaluated from a QR factorisation of the stacked design B = [√β Φ; √A] (BᵀB = Σ⁻¹):
+    log|C| = −N log β − Σ log α + 2 Σ log|R_ii|, and tᵀC⁻¹t = min_w ‖[√β t; 0] − B w‖², a
+    least-squares residual. Not from the N × N covariance C itself: its Cholesky carries
+    cond(C) into L, and on near-collinear models (Friedman #3, draw 74, cond(Σ⁻¹) ≈ 2e10) that
+    form lands 4.8e-5 nats (5e-6 of |L|) from a 50-digit evaluation, this one 3e-11."""
     t = np.asarray(t, dtype=float)
-    N = t.shape[0]
     alpha = np.asarray(alpha, dtype=float)
-    C = (Phi_used / alpha) @ Phi_used.T  # Φ A⁻¹ Φᵀ
-    C[np.diag_indices(N)] += 1.0 / beta
-    try:
-        Lc = np.linalg.cholesky(C)
-        z = np.linalg.solve(Lc, t)  # Lc z = t; tᵀC⁻¹t = ‖z‖²
-        logdet = 2.0 * float(np.sum(np.log(np.diag(Lc))))
-        quad = float(z @ z)
-    except np.linalg.LinAlgError:  # numerically singular: fall back to LU
-        sign, logdet = np.linalg.slogdet(C)
-        quad = float(t @ np.linalg.solve(C, t))
-        if sign <= 0:
-            return float("nan")
-    return -0.5 * (N * np.log(2.0 * np.pi) + logdet + quad)
+    N, M = Phi_used.shape
+    L0 = 0.5 * N * (np.log(beta) - np.log(2.0 * np.pi))
+    if M == 0:
+        return float(L0 - 0.5 * beta * (t @ t))
+    B = np.vstack([np.sqrt(beta) * Phi_used, np.diag(np.sqrt(alpha))])
+    rhs = np.concatenate([np.sqrt(beta) * t, np.zeros(M)])
+    Qb, Rb = np.linalg.qr(B)
+    r = rhs - Qb @ (Qb.T @ rhs)  # the least-squares residual
+    return float(L0 + 0.5 * (np.sum(np.log(alpha)) - 2.0 * np.sum(np.log(np.abs(np.diag(Rb)))) - r @ r))
 
 
 def rbf_design(X: np.ndarray, centres: np.ndarray, gamma: float, bias: bool) -> np.ndarray:
@@ -414,16 +420,17 @@ def diagnose_evidence(rows, Le: np.ndarray, rep: Report) -> None:
     spread = np.array([p.max() - p.min() for p in Lp])
     above = int(sum(Le[k] > np.median(Lp[k]) for k in range(n)))
     cos = np.array([r["EMRVR"].extra["max_cosine"] for r in rows])
-    outside = int(np.sum(cos > DEFAULT_MAX_COSINE))
-    wins, d, se = evidence_margin(np.array([r["sbrl_open"].evidence for r in rows]), Le)
-    mo, me = np.mean([r["sbrl_open"].mse for r in rows]), np.mean([r["EMRVR"].mse for r in rows])
+    outside = int(np.sum(cos > REFERENCE_MAX_COSINE))
+    wins, d, se = evidence_margin(np.array([r["sbrl_guard"].evidence for r in rows]), Le)
+    mo, me = np.mean([r["sbrl_guard"].mse for r in rows]), np.mean([r["EMRVR"].mse for r in rows])
     rep.md(f"  - Diagnosis (not a target). Perturbed starts ({PERTURBED_STARTS} initial β's, "
            f"β₀·(1 + {PERTURBATION:g}·z)): sbrl's L spreads over {np.median(spread):.2f} nats (median over "
            f"draws; max {spread.max():.2f}; all starts within 0.01 nats on {int(np.sum(spread <= 0.01))}/{n} "
            f"draws); EMRVR's L is above the median of sbrl's perturbed fits on {above}/{n} draws.")
-    rep.md(f"  - EMRVR's model holds two kernel bases with a cosine above sbrl's max_cosine "
-           f"{DEFAULT_MAX_COSINE:g} on {outside}/{n} draws. sbrl with the guard off (max_cosine=1, EMRVR's "
-           f"model class): evidence ≥ EMRVR's on {wins}/{n} draws (mean L − L_EMRVR {d.mean():+.3f} ± "
+    rep.md(f"  - EMRVR's model holds two kernel bases with a cosine above the reference's alignment test "
+           f"{REFERENCE_MAX_COSINE:g} on {outside}/{n} draws. sbrl with that guard (max_cosine="
+           f"{REFERENCE_MAX_COSINE:g}, the chapter configs' narrower model class): evidence ≥ EMRVR's on "
+           f"{wins}/{n} draws (mean L − L_EMRVR {d.mean():+.3f} ± "
            f"{se:.2f} s.e.; min {d.min():+.3f}); "
            f"test MSE {fmt(mo)}, {mo / me:.3f}× EMRVR's.")
 
@@ -452,7 +459,7 @@ def accuracy_problem(problem: Problem, n_draws: int, n_svr: int, rep: Report):
         res = {"gamma": gamma, "gamma_edge": gamma in (RVM_GAMMAS[0], RVM_GAMMAS[-1]), "cv": cv}
         res["sbrl"] = fit_sbrl(X, y, Xt, ft, gamma)
         res["EMRVR"] = fit_emrvr(X, y, Xt, ft, gamma)
-        res["sbrl_open"] = fit_sbrl(X, y, Xt, ft, gamma, max_cosine=1.0)
+        res["sbrl_guard"] = fit_sbrl(X, y, Xt, ft, gamma, max_cosine=REFERENCE_MAX_COSINE)
         res["perturbed"] = perturbed_evidence(X, y, Xt, ft, gamma, PERTURBED_STARTS, TEST_SEED_OFFSET + k)
         t1 = time.perf_counter()
         res["SVR"] = fit_svr(X, y, Xt, ft, folds) if k < n_svr else None
@@ -502,15 +509,17 @@ def summarise_problem(problem: Problem, rows, rep: Report):
     rep.md("Per draw: #basis counts the bias when it is in the model (SVR: support vectors). "
            "L = independent log evidence on the raw-kernel design; `own` = sbrl's log_marginal_likelihood_; "
            f"`perturbed` = L of sbrl from {PERTURBED_STARTS} perturbed initial β's (min / median / max); "
-           "`guard off` = L of sbrl with max_cosine=1; `cos EMRVR` = the largest cosine between two of "
-           f"EMRVR's kernel bases (`>`: above sbrl's max_cosine {DEFAULT_MAX_COSINE:g}).")
+           f"`guard` = L of sbrl with the reference's alignment test, max_cosine={REFERENCE_MAX_COSINE:g} "
+           "(the default, 1 − 1e-9, refuses only copies equal to rounding); `cos EMRVR` = the largest "
+           "cosine between two of "
+           f"EMRVR's kernel bases (`>`: above {REFERENCE_MAX_COSINE:g}).")
     rep.md()
     rep.md("| draw | γ | MSE sbrl | MSE EMRVR | MSE SVR | #b sbrl | #b EMRVR | #b SVR | L sbrl | L sbrl own | "
-           "L EMRVR | L sbrl perturbed | L sbrl guard off | cos EMRVR | sbrl n_iter / converged_ | "
+           "L EMRVR | L sbrl perturbed | L sbrl guard | cos EMRVR | sbrl n_iter / converged_ | "
            "SVR γ, C/std, ε/std |")
     rep.md("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|:--|:--|")
     for k, r in enumerate(rows):
-        s, e, v, o, Lp = r["sbrl"], r["EMRVR"], r["SVR"], r["sbrl_open"], r["perturbed"]
+        s, e, v, o, Lp = r["sbrl"], r["EMRVR"], r["SVR"], r["sbrl_guard"], r["perturbed"]
         mse_svr, nb_svr, svr_params = "—", "—", "—"
         if v is not None:
             p = v.extra["params"]
@@ -522,7 +531,7 @@ def summarise_problem(problem: Problem, rows, rep: Report):
             f"| {k} | {r['gamma']:.3g}{'*' if r['gamma_edge'] else ''} | {fmt(s.mse)} | {fmt(e.mse)} | "
             f"{mse_svr} | {s.n_basis} | {e.n_basis} | {nb_svr} | {s.evidence:.3f} | "
             f"{s.extra['own_L']:.3f} | {e.evidence:.3f} | {Lp.min():.2f} / {np.median(Lp):.2f} / {Lp.max():.2f} | "
-            f"{o.evidence:.3f} | {'>' if c > DEFAULT_MAX_COSINE else ''}{c:.5f} | "
+            f"{o.evidence:.3f} | {'>' if c > REFERENCE_MAX_COSINE else ''}{c:.5f} | "
             f"{s.extra['n_iter']} / {s.extra['converged']} | {svr_params} |"
         )
     if any(r["gamma_edge"] for r in rows):

@@ -94,7 +94,8 @@ class RVMFields(KernelFields):
     …]. ``max_iter`` 100 and ``tol`` 1e-5 are the dissertation's ("maximum 100 iterations",
     "tolerance 1e-5", sections 4.2.1-4.2.2); the library's own default runs to convergence.
     ``max_cosine``: the near-duplicate guard (the text does not say how near-duplicate bases
-    are treated; 0.999 is the reference implementation's)."""
+    are treated; 0.999 is the reference implementation's alignment test; the library's own
+    default, 1 − 1e-9, refuses only copies equal to rounding)."""
 
     bias: bool = True
     max_iter: int = 100

@@ -31,7 +31,9 @@ No reward, goal or Q value enters practice. Here:
 - **The basis** (:func:`union_basis`): the union of the D RVMs' relevance vectors, in
   output order, each input vector once (an RV that two outputs chose is one basis; the
   RVs are training inputs, so a repeat is an exact copy). Near-duplicates stay; the fRVM's
-  own ``max_cosine`` guard switches off a column that nearly repeats an earlier one.
+  own ``max_cosine`` guard switches off a column that nearly repeats an earlier one. The
+  practice RVMs use the reference's alignment test (``max_cosine`` 1 − 1e-3), as every
+  chapter config does, not the library's default (off).
 - **The weights**: Algorithm 3 initialises the fRVM with w_practice, while the D RVMs give D
   weight vectors. We take the weights of their mean, Q_0(x) = (1/D) Σ_d f_d(x), which the
   union basis represents exactly: each basis's weight is the mean over the outputs of its
@@ -53,6 +55,7 @@ from sklearn.exceptions import ConvergenceWarning
 
 from sbrl.agents.common import StateActionInputs, as_state
 from sbrl.fa import RVM
+from sbrl.fa.sequential import REFERENCE_MAX_COSINE
 
 __all__ = ["PracticeSamples", "PractisedBasis", "collect", "collect_random", "collect_dynamics", "targets",
            "union_basis", "diagnostics", "practise"]
@@ -219,7 +222,8 @@ class PractisedBasis:
 
 def practise(env, inputs: StateActionInputs, mode: str, target: str, n_samples: int, gamma: float,
              rng: np.random.Generator, env_seed: Optional[int] = None, box=None, episode_steps: Optional[int] = None,
-             max_iter: int = 100, tol: float = 1e-5, initial_weights: str = "practice") -> PractisedBasis:
+             max_iter: int = 100, tol: float = 1e-5, initial_weights: str = "practice",
+             max_cosine: float = REFERENCE_MAX_COSINE) -> PractisedBasis:
     """Algorithm 3's practice: collect ``n_samples`` (L) samples (:func:`collect`), build the
     targets (:func:`targets`), fit one RVM per state dimension on x = (s, a) with the RBF
     of width ``gamma`` on the inputs standardised by ``inputs.bounds``, and return the
@@ -232,7 +236,8 @@ def practise(env, inputs: StateActionInputs, mode: str, target: str, n_samples: 
     Z = targets(samples, target)
     models, outputs = [], []
     for d in range(Z.shape[1]):
-        model = RVM(gamma=float(gamma), bounds=inputs.bounds_list(), bias=True, max_iter=int(max_iter), tol=float(tol))
+        model = RVM(gamma=float(gamma), bounds=inputs.bounds_list(), bias=True, max_iter=int(max_iter), tol=float(tol),
+                    max_cosine=float(max_cosine))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             model.fit(X, Z[:, d])

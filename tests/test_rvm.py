@@ -14,7 +14,7 @@ from sklearn.exceptions import ConvergenceWarning, NotFittedError
 from sbrl.fa import RVM, FixedBasisRVM, MultiOutputRVM, OnlineRVM, load_npz, save_npz
 from sbrl.fa import posterior as core
 from sbrl.fa.rvm import design_matrix
-from sbrl.fa.sequential import SparseBayesState, maximise_evidence, update_beta
+from sbrl.fa.sequential import REFERENCE_MAX_COSINE, SparseBayesState, maximise_evidence, update_beta
 from sbrl.kernels import ProductKernel, RBFKernel
 
 GAMMA = 0.1  # on raw x in [-10, 10]: the width Tipping's sinc needs
@@ -525,16 +525,19 @@ def test_the_bias_is_never_blocked_by_a_wide_kernel():
     X, y = sinc_data(seed=7)
     K = RBFKernel(1e-4)(X)
     assert np.min(K.sum(0) / np.linalg.norm(K, axis=0) / np.sqrt(len(X))) > 0.999
-    m = RVM(gamma=1e-4).fit(X, y + 5.0)
+    m = RVM(gamma=1e-4, max_cosine=REFERENCE_MAX_COSINE).fit(X, y + 5.0)
     assert np.isfinite(m.intercept_alpha_) and len(m.relevance_vectors_) >= 1
 
 
 def test_fixed_basis_switches_off_a_near_duplicate_basis():
     X, y = sinc_data(seed=8)
     basis = np.array([[-5.0], [0.0], [1e-4], [5.0]])  # the third duplicates the second
-    m = FixedBasisRVM(basis=basis, gamma=GAMMA).fit(X, y)
+    m = FixedBasisRVM(basis=basis, gamma=GAMMA, max_cosine=REFERENCE_MAX_COSINE).fit(X, y)
     assert m.active_.tolist() == [True, True, False, True]
     assert FixedBasisRVM(basis=basis, gamma=GAMMA, max_cosine=1.0).fit(X, y).active_[2]
+    # the default refuses copies equal to rounding only (1 − 1e-9)
+    copies = np.array([[-5.0], [0.0], [0.0], [5.0]])
+    assert FixedBasisRVM(basis=copies, gamma=GAMMA).fit(X, y).active_.tolist() == [True, True, False, True]
 
 
 def test_a_fit_stopped_by_max_iter_warns_and_says_so():

@@ -46,11 +46,17 @@ _DOC_COMMON = """
         A constant basis φ₀(x) = 1 is a candidate (its weight is ``intercept_``), as in
         section 2.5, f(x) = Σ w_n k(x, x_n) + b, and in Tipping's RVM. The ``max_cosine``
         test never blocks it.{bias_note}
-    max_cosine : float in (0, 1], default=0.999
+    max_cosine : float in (0, 1], default=1 − 1e-9
         The near-duplicate guard: a candidate basis is not added while the cosine between
         its column and an in-model basis's column over the training inputs,
-        |φ_mᵀφ_j| / (‖φ_m‖‖φ_j‖) with φ_m = (k(x_1, x_m), …, k(x_N, x_m)), exceeds it (the
-        reference implementation's alignment test, 1 − 1e-3). 1 disables it.
+        |φ_mᵀφ_j| / (‖φ_m‖‖φ_j‖) with φ_m = (k(x_1, x_m), …, k(x_N, x_m)), exceeds it. The
+        default refuses only copies equal to rounding (repeated inputs), which add no
+        direction to the model; bases numerically in the span of the model are refused
+        regardless, and every action is checked on the exact evidence. The reference
+        implementation's alignment test is 1 − 1e-3 (``sbrl.fa.sequential.REFERENCE_MAX_COSINE``,
+        what the chapter configs use); it narrows the model class and, on the Friedman
+        benchmarks, costs evidence and test error (``sbrl.fa.sequential``, "Near-duplicate
+        bases"). 1 disables the test.
 """
 
 
@@ -119,7 +125,9 @@ class RVM(BaseRVM):
     intercept_, intercept_alpha_ : the bias weight and its α (0.0 and inf when not in the model)
     sigma_ : posterior covariance Σ of (coef_, intercept_) (eq. 2.11), (k+1, k+1) with bias
     beta_ : noise precision β;  n_iter_ : iterations run;  converged_ : the stopping rule ended it
-    log_marginal_likelihood_ : final L (eq. 2.13);  scores_ : L after each iteration
+    log_marginal_likelihood_ : final L (eq. 2.13), evaluated in the least-squares form
+        (accurate to rounding);  scores_ : the tracked L after each iteration (its last
+        entry can differ from it in the 6th digit on a near-collinear model)
     diagnostics_ : counts of tracked-vs-fresh evidence disagreements, jittered
         factorisations and refused actions
     """
@@ -184,7 +192,7 @@ class RVM(BaseRVM):
         self.beta_ = st.beta
         self.n_iter_ = n_iter
         self.converged_ = bool(converged)
-        self.log_marginal_likelihood_ = st.L
+        self.log_marginal_likelihood_ = st.evidence_direct()
         self.scores_ = np.asarray(path)
         self.diagnostics_ = st.diagnostics
         if not converged:

@@ -42,9 +42,21 @@ and at the end; the tracked L is compared with the fresh one each time and the n
 disagreements (more than 1e-6 · (1 + |L|)) is reported.
 
 **Near-duplicate bases.** A candidate is not added when (a) the cosine of its column with an
-in-model basis's column exceeds ``max_cosine`` (the reference's alignment test, 1 − 1e-3;
-the bias basis is exempt, so it is never blocked by a wide kernel), or (b) S_i/β ≤ S_FLOOR:
-it lies numerically in the span of the model (its S has no correct digits there).
+in-model basis's column exceeds ``max_cosine``, or (b) S_i/β ≤ S_FLOOR: it lies numerically
+in the span of the model (its S has no correct digits there). The bias basis is exempt from
+(a), so a wide kernel never blocks it. (b) and the exact-evidence check of every action keep
+the fit monotone and exact; (a) decides which models are reachable. Its default,
+DEFAULT_MAX_COSINE = 1 − 1e-9, refuses only copies of a basis equal to rounding (a repeated
+input): the evidence is flat along the α's of exact copies — two copies with α₁, α₂ act as
+one basis with 1/α = 1/α₁ + 1/α₂ — so a copy adds no direction, only a degenerate ridge along
+which an online fit of repeated states piles up copies. The reference implementation's
+alignment test, 1 − 1e-3 (REFERENCE_MAX_COSINE), refuses near-duplicates too, and the
+chapter configs use it; it narrows the model class, and on Tipping's Friedman benchmarks
+(``bench/bench_friedman.py``, 100 draws each) it costs evidence and test error on all three:
+60 of EMRVR's 100 models of Friedman #2 hold two bases with a cosine above it, and with the
+default instead the mean evidence is higher by 0.2, 1.7 and 0.5 nats and the test MSE lower
+on #1 and #2 (#2: 1.02× EMRVR's instead of 1.11×) at the same speed — our measured choice
+(any value from 1 − 1e-6 to 1 − 1e-9 gives the same fits there).
 
 **Noise precision β** (eq. 2.14), β = (N − Σγ_i)/‖t − Φμ‖², γ_i = 1 − α_iΣ_ii, judged by the
 exact evidence: kept only if L (fresh) does not fall, else the EM step
@@ -101,13 +113,17 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 from numba import njit
 
-from .posterior import LOG_2PI, JitterWarning
+from .posterior import LOG_2PI, JitterWarning, log_evidence_direct
 
-__all__ = ["SparseBayesState", "maximise_evidence", "DEFAULT_MAX_COSINE", "BETA_SCHEDULES"]
+__all__ = ["SparseBayesState", "maximise_evidence", "DEFAULT_MAX_COSINE", "REFERENCE_MAX_COSINE", "BETA_SCHEDULES"]
 
 #: The reference implementation's alignment test: a candidate whose unit column has an inner
-#: product above this with an in-model basis's is not added (SparseBayes: 1 − 1e-3).
-DEFAULT_MAX_COSINE = 1.0 - 1e-3
+#: product above this with an in-model basis's is not added (SparseBayes: 1 − 1e-3). The
+#: chapter configs (conf/fa/*.yaml) and the practice stage use it.
+REFERENCE_MAX_COSINE = 1.0 - 1e-3
+#: The estimators' default: only copies equal to rounding are refused (module docstring,
+#: "Near-duplicate bases").
+DEFAULT_MAX_COSINE = 1.0 - 1e-9
 #: An out-of-model candidate with S_i ≤ S_FLOOR · β · φ_iᵀφ_i lies numerically in the span
 #: of the model: its S_i (a difference of two numbers ≈ β) has no correct digits left.
 S_FLOOR = 1e-8
@@ -1294,6 +1310,16 @@ class SparseBayesState:
         if not self.iv[I_FRESH]:
             self.refresh()
         return _result(self.act, self.alpha, self.mu, self.Sig, self.scale, self.M)
+
+    def evidence_direct(self) -> float:
+        """L of the current posterior (with the forgotten samples' term) in the least-squares
+        form of :func:`sbrl.fa.posterior.log_evidence_direct`, O(N·M²): accurate to rounding,
+        where the tracked ``L`` — the identity through z = R⁻ᵀΦᵀt, whose β²‖z‖² cancels
+        βtᵀt — carries the conditioning of Σ⁻¹ (on a near-collinear model, cond(Σ⁻¹) ≈ 2e10,
+        about 4e-6 of |L|; ``bench/bench_friedman.py``). What the batch RVM reports."""
+        M = self.M
+        return float(log_evidence_direct(self.Phi[:, self.act[:M]], self.t, self.alpha[:M], self.beta)
+                     + self.extra_term(self.beta))
 
     def residuals(self) -> np.ndarray:
         """t − Φμ for every stored sample."""
