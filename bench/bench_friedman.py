@@ -433,6 +433,18 @@ def diagnose_evidence(rows, Le: np.ndarray, rep: Report) -> None:
            f"{wins}/{n} draws (mean L − L_EMRVR {d.mean():+.3f} ± "
            f"{se:.2f} s.e.; min {d.min():+.3f}); "
            f"test MSE {fmt(mo)}, {mo / me:.3f}× EMRVR's.")
+    # the comparison by kernel width: where EMRVR breaks down, the means above hide it
+    g = np.array([r["gamma"] for r in rows])
+    Ls = np.array([r["sbrl"].evidence for r in rows])
+    parts = []
+    for gk in np.unique(g):
+        k = g == gk
+        wins_k, d_k, _ = evidence_margin(Ls[k], Le[k])
+        sub = [r for r, kk in zip(rows, k) if kk]
+        ratio = np.mean([r["sbrl"].mse for r in sub]) / np.mean([r["EMRVR"].mse for r in sub])
+        parts.append(f"γ = {gk:.3g}: {int(k.sum())} draws, mean L − L_EMRVR {d_k.mean():+.2f}, ≥ on {wins_k}, "
+                     f"MSE {ratio:.3f}× EMRVR's")
+    rep.md("  - By the γ the CV chose (sbrl, library defaults): " + "; ".join(parts) + ".")
 
 
 # ----------------------------------------------------------------------------------------

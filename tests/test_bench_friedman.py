@@ -50,4 +50,5 @@ def test_smoke_run_writes_the_tables_the_targets_and_the_diagnosis(tmp_path):
     for line in ("sbrl MSE", "sbrl evidence ≥ EMRVR evidence", "sbrl log_marginal_likelihood_ agrees"):
         assert f"Friedman #2: {line}" in text
     assert "Diagnosis (not a target)" in text and "sbrl with that guard (max_cosine=0.999" in text
+    assert "By the γ the CV chose" in text
     assert "**Summary: " in text
