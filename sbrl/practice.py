@@ -33,7 +33,7 @@ No reward, goal or Q value enters practice. Here:
   RVs are training inputs, so a repeat is an exact copy). Near-duplicates stay; the fRVM's
   own ``max_cosine`` guard switches off a column that nearly repeats an earlier one. The
   practice RVMs use the reference's alignment test (``max_cosine`` 1 − 1e-3), as every
-  chapter config does, not the library's default (off).
+  chapter config does, not the library's default (which refuses only exact copies).
 - **The weights**: Algorithm 3 initialises the fRVM with w_practice, while the D RVMs give D
   weight vectors. We take the weights of their mean, Q_0(x) = (1/D) Σ_d f_d(x), which the
   union basis represents exactly: each basis's weight is the mean over the outputs of its

@@ -540,6 +540,22 @@ def test_fixed_basis_switches_off_a_near_duplicate_basis():
     assert FixedBasisRVM(basis=copies, gamma=GAMMA).fit(X, y).active_.tolist() == [True, True, False, True]
 
 
+def test_the_reported_evidence_is_that_of_the_fitted_rvs_on_a_near_collinear_model():
+    """Friedman #3 (standardised inputs, a wide kernel: cond(Σ⁻¹) ≈ 5e8): the reported L is
+    the least-squares evaluation on the raw design of the fitted RVs, α and β, to rounding —
+    the tracked L, whose β²‖z‖² cancels βtᵀt, is off there in the 8th digit."""
+    from sklearn.datasets import make_friedman3
+
+    X, y = make_friedman3(240, noise=0.1, random_state=74)
+    X = (X - X.mean(0)) / X.std(0)
+    m = RVM(gamma=0.0464).fit(X, y)
+    Phi, alpha = RBFKernel(0.0464)(X, m.relevance_vectors_), m.alpha_
+    if np.isfinite(m.intercept_alpha_):
+        Phi, alpha = np.hstack([Phi, np.ones((len(y), 1))]), np.append(alpha, m.intercept_alpha_)
+    assert m.log_marginal_likelihood_ == pytest.approx(core.log_evidence_direct(Phi, y, alpha, m.beta_), rel=1e-10)
+    assert m.scores_[-1] == pytest.approx(m.log_marginal_likelihood_, rel=1e-6)
+
+
 def test_a_fit_stopped_by_max_iter_warns_and_says_so():
     X, y = sinc_data(seed=9)
     with pytest.warns(ConvergenceWarning, match="max_iter=5"):

@@ -52,11 +52,13 @@ one basis with 1/α = 1/α₁ + 1/α₂ — so a copy adds no direction, only a 
 which an online fit of repeated states piles up copies. The reference implementation's
 alignment test, 1 − 1e-3 (REFERENCE_MAX_COSINE), refuses near-duplicates too, and the
 chapter configs use it; it narrows the model class, and on Tipping's Friedman benchmarks
-(``bench/bench_friedman.py``, 100 draws each) it costs evidence and test error on all three:
-60 of EMRVR's 100 models of Friedman #2 hold two bases with a cosine above it, and with the
-default instead the mean evidence is higher by 0.2, 1.7 and 0.5 nats and the test MSE lower
-on #1 and #2 (#2: 1.02× EMRVR's instead of 1.11×) at the same speed — our measured choice
-(any value from 1 − 1e-6 to 1 − 1e-9 gives the same fits there).
+(``bench/bench_friedman.py``, 100 draws each) it keeps out models that EM's RVM finds (on
+Friedman #2 most of EMRVR's models hold two bases with a cosine above it) and costs evidence
+and test error: at the kernel widths that cross-validation chose with it, the default raises
+the mean evidence by 0.2, 1.7 and 0.5 nats on #1, #2, #3 and lowers #2's test MSE from
+1.11× EMRVR's to 1.02×, at the same speed; at the wider kernels that cross-validation prefers
+without it, the reference's test falls much further behind (the benchmark's diagnosis).
+Our measured choice; any value from 1 − 1e-6 to 1 − 1e-9 gives the same fits there.
 
 **Noise precision β** (eq. 2.14), β = (N − Σγ_i)/‖t − Φμ‖², γ_i = 1 − α_iΣ_ii, judged by the
 exact evidence: kept only if L (fresh) does not fall, else the EM step
