@@ -55,8 +55,7 @@ a basis); wall time of the final fit only (not the CV); for the two RVMs the log
     L = log N(t | 0, β⁻¹I + Φ A⁻¹ Φᵀ)
 computed by :func:`log_evidence` (a QR factorisation of the stacked design [√βΦ; √A], the
 most accurate of the forms tried; its docstring), independently of either implementation's
-code, on the same design for both: the raw kernel columns k(·, x_n) plus a
-column of ones. Bases outside a model have α = ∞ and drop out of Φ A⁻¹ Φᵀ, so evaluating on
+code, on the same design for both: the raw kernel columns k(·, x_n) plus a column of ones. Bases outside a model have α = ∞ and drop out of Φ A⁻¹ Φᵀ, so evaluating on
 the kept columns is the same as on the full N × (N + 1) design. sbrl's α are in raw units
 (``alpha_``, ``intercept_alpha_``); EMRVR works on K / s with s = sqrt(ΣK / N²) (its
 ``_scale``), so its α are converted, α_raw = α s², and its weights, w_raw = μ / s. Both
@@ -64,8 +63,8 @@ designs are checked: sbrl's and EMRVR's predictions are reconstructed from the d
 their weights, EMRVR's stored Phi_ is compared with the rebuilt one, and EMRVR's μ is
 recomputed from (Φ, α, β). sbrl's own ``log_marginal_likelihood_`` is shown beside the
 independent value (they must agree, to 1e-6 relative: smaller differences could not
-decide the comparison with EMRVR), with its
-``n_iter_`` and ``converged_`` (None when the attribute does not exist).
+decide the comparison with EMRVR), with its ``n_iter_`` and ``converged_`` (None when the
+attribute does not exist).
 
 Targets (PASS/FAIL, printed): sbrl MSE ≤ 1.03 × EMRVR MSE (means over draws, per problem);
 sbrl evidence ≥ EMRVR evidence on the same kernel (per draw, within 1e-6·|L|).
@@ -77,9 +76,8 @@ maximum of L, and which one is partly chance and partly the model class:
   EMRVR's L lies above their median;
 - the largest cosine between two of EMRVR's kernel bases: EMRVR has no near-duplicate
   guard, and sbrl's RVM by default refuses only copies equal to rounding (``max_cosine``
-  1 − 1e-9); a model with a pair above the
-  reference's alignment test (``max_cosine`` 1 − 1e-3, what the chapter configs use) is one
-  that sbrl with that guard never builds;
+  1 − 1e-9); a model with a pair above the reference's alignment test (``max_cosine``
+  1 − 1e-3, what the chapter configs use) is one that sbrl with that guard never builds;
 - sbrl with the reference's guard (``max_cosine=REFERENCE_MAX_COSINE``), the narrower model
   class of the chapter configs.
 
@@ -238,7 +236,8 @@ def draw_data(problem: Problem, seed: int, noise_sd: float, n_train: int = N_TRA
 def log_evidence(Phi_used: np.ndarray, t: np.ndarray, alpha: np.ndarray, beta: float) -> float:
     """log N(t | 0, C), C = β⁻¹I + Φ A⁻¹ Φᵀ — the marginal likelihood ("evidence") that the
     RVM maximises over α and β (Tipping 2001) — written here, sharing no code with either
-    implementation. ``Phi_used`` (N, M) holds the bases in the model (α < ∞).
+    implementation (sbrl's ``posterior.log_evidence_direct`` uses the same form).
+    ``Phi_used`` (N, M) holds the bases in the model (α < ∞).
 
     Evaluated from a QR factorisation of the stacked design B = [√β Φ; √A] (BᵀB = Σ⁻¹):
     log|C| = −N log β − Σ log α + 2 Σ log|R_ii|, and tᵀC⁻¹t = min_w ‖[√β t; 0] − B w‖², a
@@ -523,8 +522,7 @@ def summarise_problem(problem: Problem, rows, rep: Report):
            f"`perturbed` = L of sbrl from {PERTURBED_STARTS} perturbed initial β's (min / median / max); "
            f"`guard` = L of sbrl with the reference's alignment test, max_cosine={REFERENCE_MAX_COSINE:g} "
            "(the default, 1 − 1e-9, refuses only copies equal to rounding); `cos EMRVR` = the largest "
-           "cosine between two of "
-           f"EMRVR's kernel bases (`>`: above {REFERENCE_MAX_COSINE:g}).")
+           f"cosine between two of EMRVR's kernel bases (`>`: above {REFERENCE_MAX_COSINE:g}).")
     rep.md()
     rep.md("| draw | γ | MSE sbrl | MSE EMRVR | MSE SVR | #b sbrl | #b EMRVR | #b SVR | L sbrl | L sbrl own | "
            "L EMRVR | L sbrl perturbed | L sbrl guard | cos EMRVR | sbrl n_iter / converged_ | "

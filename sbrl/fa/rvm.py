@@ -105,8 +105,8 @@ class RVM(BaseRVM):
 
     The fit ends in a local maximum of L. With a wide kernel many candidates are nearly
     collinear, and which maximum the one-basis-at-a-time path reaches can then depend on
-    rounding: on Friedman #3, initial β's a relative 1e-12 apart end up to 25 nats apart
-    (``bench/bench_friedman.py``, whose results also compare these optima with EM's).
+    rounding: on Friedman #2 and #3, initial β's a relative 1e-12 apart end up to 31 nats
+    apart (``bench/bench_friedman.py``, whose results also compare these optima with EM's).
 
     Parameters
     ----------"""
