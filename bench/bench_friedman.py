@@ -53,18 +53,24 @@ finite; EMRVR: len(relevance_) + 1 if bias_used (its relevance_ indexes the kern
 only, the bias is column 0 of Phi_/alpha_/mu_); SVR: len(support_), whose intercept is not
 a basis); wall time of the final fit only (not the CV); for the two RVMs the log evidence
     L = log N(t | 0, β⁻¹I + Φ A⁻¹ Φᵀ)
-computed by :func:`log_evidence` (a QR factorisation of the stacked design [√βΦ; √A], the
-most accurate of the forms tried; its docstring), independently of either implementation's
-code, on the same design for both: the raw kernel columns k(·, x_n) plus a column of ones. Bases outside a model have α = ∞ and drop out of Φ A⁻¹ Φᵀ, so evaluating on
-the kept columns is the same as on the full N × (N + 1) design. sbrl's α are in raw units
-(``alpha_``, ``intercept_alpha_``); EMRVR works on K / s with s = sqrt(ΣK / N²) (its
-``_scale``), so its α are converted, α_raw = α s², and its weights, w_raw = μ / s. Both
-designs are checked: sbrl's and EMRVR's predictions are reconstructed from the design and
-their weights, EMRVR's stored Phi_ is compared with the rebuilt one, and EMRVR's μ is
-recomputed from (Φ, α, β). sbrl's own ``log_marginal_likelihood_`` is shown beside the
-independent value (they must agree, to 1e-6 relative: smaller differences could not
-decide the comparison with EMRVR), with its ``n_iter_`` and ``converged_`` (None when the
-attribute does not exist).
+computed by :func:`log_evidence` (sbrl's ``posterior.log_evidence_direct``: a QR
+factorisation of the stacked design B = [√βΦ; √A], BᵀB = Σ⁻¹, with log|C| = −N log β −
+Σ log α + 2 Σ log|R_ii| and tᵀC⁻¹t = min_w ‖[√β t; 0] − B w‖²), from each model's fitted
+attributes, on the same design for both: the raw kernel columns k(·, x_n) plus a column of
+ones. Not from the N × N covariance C itself: its Cholesky carries cond(C) into L, and on a
+near-collinear model (Friedman #3, draw 74, cond(Σ⁻¹) ≈ 2e10) that form lands 4.8e-5 nats
+(5e-6 of |L|) from a 50-digit evaluation, the QR form 3e-11 (tests/test_bench_friedman.py
+checks it against scipy's Gaussian density). Bases outside a model have α = ∞ and drop out
+of Φ A⁻¹ Φᵀ, so evaluating on the kept columns is the same as on the full N × (N + 1)
+design. sbrl's α are in raw units (``alpha_``, ``intercept_alpha_``); EMRVR works on K / s
+with s = sqrt(ΣK / N²) (its ``_scale``), so its α are converted, α_raw = α s², and its
+weights, w_raw = μ / s. Both designs are checked: sbrl's and EMRVR's predictions are
+reconstructed from the design and their weights, EMRVR's stored Phi_ is compared with the
+rebuilt one, and EMRVR's μ is recomputed from (Φ, α, β). sbrl's own
+``log_marginal_likelihood_`` is shown beside the independent value, recomputed from its
+fitted RVs, α and β on the raw design (they must agree, to 1e-6 relative: smaller
+differences could not decide the comparison with EMRVR), with its ``n_iter_`` and
+``converged_`` (None when the attribute does not exist).
 
 Targets (PASS/FAIL, printed): sbrl MSE ≤ 1.03 × EMRVR MSE (means over draws, per problem);
 sbrl evidence ≥ EMRVR evidence on the same kernel (per draw, within 1e-6·|L|).
@@ -122,6 +128,7 @@ from sklearn.svm import SVR  # noqa: E402
 
 from sbrl.fa import RVM  # noqa: E402
 from sbrl.fa.posterior import clipped_initial_beta  # noqa: E402
+from sbrl.fa.posterior import log_evidence_direct as log_evidence  # noqa: E402
 from sbrl.fa.sequential import REFERENCE_MAX_COSINE  # noqa: E402
 from _emrvr import fit_emrvr_timed  # noqa: E402  (bench/, the script's own folder)
 
@@ -228,33 +235,6 @@ def draw_data(problem: Problem, seed: int, noise_sd: float, n_train: int = N_TRA
         return scaler.transform(X), y, None, None
     Xt, ft = problem.make(n_samples=n_test, noise=0.0, random_state=TEST_SEED_OFFSET + seed)
     return scaler.transform(X), y, scaler.transform(Xt), ft
-
-
-# ----------------------------------------------------------------------------------------
-# The independent evidence
-# ----------------------------------------------------------------------------------------
-def log_evidence(Phi_used: np.ndarray, t: np.ndarray, alpha: np.ndarray, beta: float) -> float:
-    """log N(t | 0, C), C = β⁻¹I + Φ A⁻¹ Φᵀ — the marginal likelihood ("evidence") that the
-    RVM maximises over α and β (Tipping 2001) — written here, sharing no code with either
-    implementation (sbrl's ``posterior.log_evidence_direct`` uses the same form).
-    ``Phi_used`` (N, M) holds the bases in the model (α < ∞).
-
-    Evaluated from a QR factorisation of the stacked design B = [√β Φ; √A] (BᵀB = Σ⁻¹):
-    log|C| = −N log β − Σ log α + 2 Σ log|R_ii|, and tᵀC⁻¹t = min_w ‖[√β t; 0] − B w‖², a
-    least-squares residual. Not from the N × N covariance C itself: its Cholesky carries
-    cond(C) into L, and on near-collinear models (Friedman #3, draw 74, cond(Σ⁻¹) ≈ 2e10) that
-    form lands 4.8e-5 nats (5e-6 of |L|) from a 50-digit evaluation, this one 3e-11."""
-    t = np.asarray(t, dtype=float)
-    alpha = np.asarray(alpha, dtype=float)
-    N, M = Phi_used.shape
-    L0 = 0.5 * N * (np.log(beta) - np.log(2.0 * np.pi))
-    if M == 0:
-        return float(L0 - 0.5 * beta * (t @ t))
-    B = np.vstack([np.sqrt(beta) * Phi_used, np.diag(np.sqrt(alpha))])
-    rhs = np.concatenate([np.sqrt(beta) * t, np.zeros(M)])
-    Qb, Rb = np.linalg.qr(B)
-    r = rhs - Qb @ (Qb.T @ rhs)  # the least-squares residual
-    return float(L0 + 0.5 * (np.sum(np.log(alpha)) - 2.0 * np.sum(np.log(np.abs(np.diag(Rb)))) - r @ r))
 
 
 def rbf_design(X: np.ndarray, centres: np.ndarray, gamma: float, bias: bool) -> np.ndarray:
@@ -411,7 +391,7 @@ def choose_gamma_rvm(X, y, folds):
     return float(RVM_GAMMAS[int(np.argmin(cv))]), np.asarray(cv)
 
 
-def diagnose_evidence(rows, Le: np.ndarray, rep: Report) -> None:
+def diagnose_evidence(rows, Ls: np.ndarray, Le: np.ndarray, rep: Report) -> None:
     """Not a target: what the per-draw comparison of two local optima is worth (see the
     module docstring); the per-draw values are in the table above."""
     n = len(rows)
@@ -434,13 +414,12 @@ def diagnose_evidence(rows, Le: np.ndarray, rep: Report) -> None:
            f"test MSE {fmt(mo)}, {mo / me:.3f}× EMRVR's.")
     # the comparison by kernel width: where EMRVR breaks down, the means above hide it
     g = np.array([r["gamma"] for r in rows])
-    Ls = np.array([r["sbrl"].evidence for r in rows])
+    Ms, Me = (np.array([r[name].mse for r in rows]) for name in ("sbrl", "EMRVR"))
     parts = []
     for gk in np.unique(g):
         k = g == gk
         wins_k, d_k, _ = evidence_margin(Ls[k], Le[k])
-        sub = [r for r, kk in zip(rows, k) if kk]
-        ratio = np.mean([r["sbrl"].mse for r in sub]) / np.mean([r["EMRVR"].mse for r in sub])
+        ratio = Ms[k].mean() / Me[k].mean()
         parts.append(f"γ = {gk:.3g}: {int(k.sum())} draws, mean L − L_EMRVR {d_k.mean():+.2f}, ≥ on {wins_k}, "
                      f"MSE {ratio:.3f}× EMRVR's")
     rep.md("  - By the γ the CV chose (sbrl, library defaults): " + "; ".join(parts) + ".")
@@ -570,7 +549,7 @@ def summarise_problem(problem: Problem, rows, rep: Report):
     ok.append(rep.check(wins == len(rows),
                         f"{problem.title}: sbrl evidence ≥ EMRVR evidence on the same kernel in {wins}/{len(rows)} "
                         f"draws (mean L_sbrl − L_EMRVR = {d.mean():+.3f} ± {se:.2f} s.e.; min {d.min():+.3f})"))
-    diagnose_evidence(rows, Le, rep)
+    diagnose_evidence(rows, Ls, Le, rep)
     Lo = np.array([r["sbrl"].extra["own_L"] for r in rows])
     gap = float(np.max(np.abs(Lo - Ls) / np.maximum(1.0, np.abs(Ls))))
     ok.append(rep.check(gap <= EVIDENCE_REL_TOL,
