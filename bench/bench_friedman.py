@@ -85,10 +85,15 @@ maximum of L, and which one is partly chance and partly the model class:
   1 − 1e-9); a model with a pair above the reference's alignment test (``max_cosine``
   1 − 1e-3, what the chapter configs use) is one that sbrl with that guard never builds;
 - sbrl with the reference's guard (``max_cosine=REFERENCE_MAX_COSINE``), the narrower model
-  class of the chapter configs.
+  class of the chapter configs;
+- sbrl with N_INIT starts (``RVM(n_init=N_INIT)``, not the default): the best of the paper's
+  initialisation and N_INIT − 1 fits begun from the next-ranked candidates — what a few
+  starts buy against the local optima, and at what cost (its fit time is in the summary
+  table and, at N = 1000, in the speed table).
 
 Speed section (Friedman #1, the γ chosen for draw 0): at N = 1000 training points, the fit
-time of sbrl (best of 3) against EMRVR (1 fit), target ratio ≥ 20×; at N = 5000, sbrl's fit
+time of sbrl (best of 3) against EMRVR (1 fit), target ratio ≥ 20× (sbrl with N_INIT starts
+beside, not a target); at N = 5000, sbrl's fit
 time (target ≤ 10 s) and peak memory (target ≤ 1 GiB), in fresh subprocesses of this
 script: the peak resident set size (``getrusage(RUSAGE_SELF).ru_maxrss`` reported by the
 child) of a process that imports, builds the data and fits, minus that of one that only
@@ -150,6 +155,8 @@ BIG_N, BIG_SECONDS, BIG_MEMORY_MIB = 5000, 10.0, 1024.0
 #: Diagnosis of the per-draw evidence comparison: sbrl refitted from PERTURBED_STARTS initial
 #: β's a relative PERTURBATION apart (a few thousand units in the last place).
 PERTURBED_STARTS, PERTURBATION = 20, 1e-12
+#: ... and sbrl with this many starts (RVM's n_init; the default is 1).
+N_INIT = 5
 
 #: Tipping (2001), Table 2 (means over 100 repetitions): (error, number of vectors).
 #: NOT verified against the paper here: the search tool found the paper but not its table text.
@@ -412,6 +419,12 @@ def diagnose_evidence(rows, Ls: np.ndarray, Le: np.ndarray, rep: Report) -> None
            f"{wins}/{n} draws (mean L − L_EMRVR {d.mean():+.3f} ± "
            f"{se:.2f} s.e.; min {d.min():+.3f}); "
            f"test MSE {fmt(mo)}, {mo / me:.3f}× EMRVR's.")
+    wins, d, se = evidence_margin(np.array([r["sbrl_starts"].evidence for r in rows]), Le)
+    mo = np.mean([r["sbrl_starts"].mse for r in rows])
+    cost = np.mean([r["sbrl_starts"].seconds for r in rows]) / np.mean([r["sbrl"].seconds for r in rows])
+    rep.md(f"  - sbrl with {N_INIT} starts (n_init={N_INIT}, not the default): evidence ≥ EMRVR's on {wins}/{n} "
+           f"draws (mean L − L_EMRVR {d.mean():+.3f} ± {se:.2f} s.e.; min {d.min():+.3f}); test MSE {fmt(mo)}, "
+           f"{mo / me:.3f}× EMRVR's; mean fit time {cost:.1f}× the default's.")
     # the comparison by kernel width: where EMRVR breaks down, the means above hide it
     g = np.array([r["gamma"] for r in rows])
     Ms, Me = (np.array([r[name].mse for r in rows]) for name in ("sbrl", "EMRVR"))
@@ -450,6 +463,7 @@ def accuracy_problem(problem: Problem, n_draws: int, n_svr: int, rep: Report):
         res["sbrl"] = fit_sbrl(X, y, Xt, ft, gamma)
         res["EMRVR"] = fit_emrvr(X, y, Xt, ft, gamma)
         res["sbrl_guard"] = fit_sbrl(X, y, Xt, ft, gamma, max_cosine=REFERENCE_MAX_COSINE)
+        res["sbrl_starts"] = fit_sbrl(X, y, Xt, ft, gamma, n_init=N_INIT)
         res["perturbed"] = perturbed_evidence(X, y, Xt, ft, gamma, PERTURBED_STARTS, TEST_SEED_OFFSET + k)
         t1 = time.perf_counter()
         res["SVR"] = fit_svr(X, y, Xt, ft, folds) if k < n_svr else None
@@ -467,8 +481,9 @@ def accuracy_problem(problem: Problem, n_draws: int, n_svr: int, rep: Report):
 
 
 def summarise_problem(problem: Problem, rows, rep: Report):
-    methods = ("sbrl", "EMRVR", "SVR")
-    labels = {"sbrl": "sbrl.RVM", "EMRVR": "sklearn-rvm EMRVR", "SVR": "scikit-learn SVR"}
+    methods = ("sbrl", "sbrl_starts", "EMRVR", "SVR")
+    labels = {"sbrl": "sbrl.RVM", "sbrl_starts": f"sbrl.RVM, n_init={N_INIT}", "EMRVR": "sklearn-rvm EMRVR",
+              "SVR": "scikit-learn SVR"}
     rep.md()
     rep.md("| method | test MSE (mean ± s.e.) | #basis mean | fit time mean (s) | log evidence mean | notes |")
     rep.md("|:--|--:|--:|--:|--:|:--|")
@@ -478,11 +493,13 @@ def summarise_problem(problem: Problem, rows, rep: Report):
             continue
         ev = [f.evidence for f in fits]
         note = ""
-        if name == "sbrl":
+        if name in ("sbrl", "sbrl_starts"):
             it = [f.extra["n_iter"] for f in fits]
             conv = [f.extra["converged"] for f in fits]
             note = (f"n_iter mean {np.mean(it):.1f} (max_iter {fits[0].extra['max_iter']}), "
                     f"converged_ {'n/a' if conv[0] is None else f'{sum(bool(c) for c in conv)}/{len(conv)}'}")
+            if name == "sbrl_starts":
+                note = f"best of {N_INIT} starts, not a default (its kept start's {note}); same γ"
         elif name == "EMRVR":
             note = "γ from the sbrl CV"
         else:
@@ -500,13 +517,14 @@ def summarise_problem(problem: Problem, rows, rep: Report):
            "L = independent log evidence on the raw-kernel design; `own` = sbrl's log_marginal_likelihood_; "
            f"`perturbed` = L of sbrl from {PERTURBED_STARTS} perturbed initial β's (min / median / max); "
            f"`guard` = L of sbrl with the reference's alignment test, max_cosine={REFERENCE_MAX_COSINE:g} "
-           "(the default, 1 − 1e-9, refuses only copies equal to rounding); `cos EMRVR` = the largest "
+           f"(the default, 1 − 1e-9, refuses only copies equal to rounding); `starts` = L of sbrl with "
+           f"n_init={N_INIT}; `cos EMRVR` = the largest "
            f"cosine between two of EMRVR's kernel bases (`>`: above {REFERENCE_MAX_COSINE:g}).")
     rep.md()
     rep.md("| draw | γ | MSE sbrl | MSE EMRVR | MSE SVR | #b sbrl | #b EMRVR | #b SVR | L sbrl | L sbrl own | "
-           "L EMRVR | L sbrl perturbed | L sbrl guard | cos EMRVR | sbrl n_iter / converged_ | "
+           "L EMRVR | L sbrl perturbed | L sbrl guard | L sbrl starts | cos EMRVR | sbrl n_iter / converged_ | "
            "SVR γ, C/std, ε/std |")
-    rep.md("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|:--|:--|")
+    rep.md("|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|:--|:--|")
     for k, r in enumerate(rows):
         s, e, v, o, Lp = r["sbrl"], r["EMRVR"], r["SVR"], r["sbrl_guard"], r["perturbed"]
         mse_svr, nb_svr, svr_params = "—", "—", "—"
@@ -520,7 +538,7 @@ def summarise_problem(problem: Problem, rows, rep: Report):
             f"| {k} | {r['gamma']:.3g}{'*' if r['gamma_edge'] else ''} | {fmt(s.mse)} | {fmt(e.mse)} | "
             f"{mse_svr} | {s.n_basis} | {e.n_basis} | {nb_svr} | {s.evidence:.3f} | "
             f"{s.extra['own_L']:.3f} | {e.evidence:.3f} | {Lp.min():.2f} / {np.median(Lp):.2f} / {Lp.max():.2f} | "
-            f"{o.evidence:.3f} | {'>' if c > REFERENCE_MAX_COSINE else ''}{c:.5f} | "
+            f"{o.evidence:.3f} | {r['sbrl_starts'].evidence:.3f} | {'>' if c > REFERENCE_MAX_COSINE else ''}{c:.5f} | "
             f"{s.extra['n_iter']} / {s.extra['converged']} | {svr_params} |"
         )
     if any(r["gamma_edge"] for r in rows):
@@ -596,6 +614,8 @@ def speed_section(gamma: float, gamma_note: str, rep: Report, env) -> List[bool]
         s = fit_sbrl(X, y, Xt, ft, gamma)
         times.append(s.seconds)
     t_s = min(times)
+    rep.progress(f"speed: sbrl with n_init={N_INIT} at N={SPEED_N}, 1 fit")
+    m = fit_sbrl(X, y, Xt, ft, gamma, n_init=N_INIT)
     rep.progress(f"speed: sbrl {t_s:.3f} s; EMRVR at N={SPEED_N} (1 fit with the BLAS threads as set, 1 with one)")
     e = fit_emrvr(X, y, Xt, ft, gamma)
     from threadpoolctl import threadpool_limits
@@ -614,6 +634,8 @@ def speed_section(gamma: float, gamma_note: str, rep: Report, env) -> List[bool]
     rep.md(f"| sbrl.RVM | {t_s:.3f} (best of 3; all {', '.join(f'{t:.3f}' for t in times)}) | {s.n_basis} | "
            f"{fmt(s.mse)} | {s.evidence:.3f} | n_iter {s.extra['n_iter']} (max_iter {s.extra['max_iter']}), "
            f"{conv_txt} |")
+    rep.md(f"| sbrl.RVM, n_init={N_INIT} | {m.seconds:.3f} (1 fit) | {m.n_basis} | {fmt(m.mse)} | {m.evidence:.3f} | "
+           f"not a default, not a target; {min(e.seconds, e1.seconds) / m.seconds:.1f}× EMRVR's speed |")
     rep.md(f"| EMRVR | {e.seconds:.3f} (1 fit, BLAS threads as set) | {e.n_basis} | {fmt(e.mse)} | {e.evidence:.3f} | "
            f"tol {e.extra['tol']:g}, max_iter {e.extra['max_iter']} (iterations not exposed) |")
     rep.md(f"| EMRVR | {e1.seconds:.3f} (1 fit, one BLAS thread) | {e1.n_basis} | {fmt(e1.mse)} | {e1.evidence:.3f} | |")

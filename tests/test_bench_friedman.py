@@ -45,10 +45,11 @@ def test_smoke_run_writes_the_tables_the_targets_and_the_diagnosis(tmp_path):
                        "--sections", "accuracy", "--out", str(out)]) == 0
     text = out.read_text()
     rows = [line for line in text.splitlines() if line.startswith("| 0 |") or line.startswith("| 1 |")]
-    assert len(rows) == 2 and all(line.count("|") == 17 for line in rows)  # 16 columns
+    assert len(rows) == 2 and all(line.count("|") == 18 for line in rows)  # 17 columns
     assert "scikit-learn SVR" not in text  # no SVR draws: no SVR row
     for line in ("sbrl MSE", "sbrl evidence ≥ EMRVR evidence", "sbrl log_marginal_likelihood_ agrees"):
         assert f"Friedman #2: {line}" in text
     assert "Diagnosis (not a target)" in text and "sbrl with that guard (max_cosine=0.999" in text
     assert "By the γ the CV chose" in text
+    assert "sbrl with 5 starts (n_init=5, not the default)" in text and "| sbrl.RVM, n_init=5 |" in text
     assert "**Summary: " in text

@@ -410,7 +410,8 @@ def test_predict_validates_too(sinc_fit):
 @pytest.mark.parametrize(
     "params, name",
     [({"max_iter": -1}, "max_iter"), ({"tol": -1.0}, "tol"), ({"bias": "yes"}, "bias"), ({"gamma": 0.0}, "gamma"),
-     ({"beta_init": -2.0}, "beta_init"), ({"kernel": "linear"}, "kernel")],
+     ({"beta_init": -2.0}, "beta_init"), ({"kernel": "linear"}, "kernel"), ({"n_init": 0}, "n_init"),
+     ({"n_init": 2.5}, "n_init")],
 )
 def test_bad_hyperparameters_are_named(params, name):
     with pytest.raises(ValueError, match=name):
@@ -554,6 +555,52 @@ def test_the_reported_evidence_is_that_of_the_fitted_rvs_on_a_near_collinear_mod
         Phi, alpha = np.hstack([Phi, np.ones((len(y), 1))]), np.append(alpha, m.intercept_alpha_)
     assert m.log_marginal_likelihood_ == pytest.approx(core.log_evidence_direct(Phi, y, alpha, m.beta_), rel=1e-10)
     assert m.scores_[-1] == pytest.approx(m.log_marginal_likelihood_, rel=1e-6)
+
+
+def test_extra_starts_follow_the_first_adds_ranking():
+    """Start 1 is the paper's initialisation (the empty model); start k begins from the
+    candidate with the k-th largest normalised |φᵀt|, never from a transfer basis."""
+    from sbrl.fa.rvm import _extra_starts
+
+    Phin = np.array([[1.0, 0.0, 0.6, 0.0], [0.0, 1.0, 0.8, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    y = np.array([1.0, -3.0, 0.5])  # |φᵀt| = 1, 3, 1.8, 0.5
+    usable = np.array([True, True, True, True])
+    assert _extra_starts(Phin, y, usable, range(0), 4) == [[], [2], [0], [3]]
+    assert _extra_starts(Phin, y, usable, range(0), 9) == [[], [2], [0], [3]]  # no more candidates
+    assert _extra_starts(Phin, y, usable, range(2, 3), 3) == [[], [0], [3]]  # 2 starts in the model
+    usable[0] = False
+    assert _extra_starts(Phin, y, usable, range(0), 3) == [[], [2], [3]]
+
+
+def test_several_starts_keep_the_highest_evidence():
+    """Friedman #3 at a wide kernel, where the one-basis-at-a-time path ends in different
+    local maxima from different first bases: n_init=5 keeps the best of five fits, the first
+    of which is the default fit bit for bit, and reports that fit's own evidence."""
+    from sklearn.datasets import make_friedman3
+
+    X, y = make_friedman3(240, noise=0.1, random_state=3)
+    X = (X - X.mean(0)) / X.std(0)
+    one = RVM(gamma=0.1).fit(X, y)
+    five = RVM(gamma=0.1, n_init=5).fit(X, y)
+    assert five.init_evidences_.shape == (5,) and one.init_evidences_.shape == (1,)
+    assert five.init_evidences_[0] == one.log_marginal_likelihood_
+    assert five.log_marginal_likelihood_ == five.init_evidences_.max()
+    assert np.ptp(five.init_evidences_) > 1e-3  # the starts do reach different maxima here
+    Phi, alpha = RBFKernel(0.1)(X, five.relevance_vectors_), five.alpha_
+    if np.isfinite(five.intercept_alpha_):
+        Phi, alpha = np.hstack([Phi, np.ones((len(y), 1))]), np.append(alpha, five.intercept_alpha_)
+    assert five.log_marginal_likelihood_ == pytest.approx(core.log_evidence_direct(Phi, y, alpha, five.beta_),
+                                                          rel=1e-10)
+    again = RVM(gamma=0.1, n_init=5).fit(X, y)
+    assert np.array_equal(again.init_evidences_, five.init_evidences_)
+    assert np.array_equal(again.coef_, five.coef_)
+
+
+def test_several_starts_with_a_transfer_basis(sinc_fit):
+    X, y, _ = sinc_fit
+    m = RVM(gamma=GAMMA, n_init=3).fit(X[::2], y[::2], initial_basis=X[1:4:2], initial_targets=y[1:4:2])
+    assert m.init_evidences_.shape == (3,) and m.converged_
+    assert m.log_marginal_likelihood_ == m.init_evidences_.max()
 
 
 def test_a_fit_stopped_by_max_iter_warns_and_says_so():

@@ -111,6 +111,9 @@ def check_hyper(est: Any) -> None:
     c = getattr(est, "max_cosine", 1.0)
     if isinstance(c, bool) or not isinstance(c, (int, float, np.integer, np.floating)) or not 0.0 < float(c) <= 1.0:
         raise ValueError(f"max_cosine must be a number in (0, 1] (got {c!r})")
+    ni = getattr(est, "n_init", 1)
+    if isinstance(ni, bool) or not isinstance(ni, (int, np.integer)) or ni < 1:
+        raise ValueError(f"n_init must be an integer >= 1 (got {ni!r})")
     sched = getattr(est, "beta_schedule", "converged")
     if sched not in ("converged", "reference"):
         raise ValueError(f"beta_schedule must be 'converged' or 'reference' (got {sched!r})")

@@ -116,6 +116,13 @@ class RVM(BaseRVM):
         Starting noise precision; None: 1 / (0.1 · std(y))² (the reference's start).
     fit_beta : bool, default=True
         Re-estimate β (False keeps ``beta_init``).
+    n_init : int, default=1
+        Number of starts; the fit with the highest log evidence is kept (as scikit-learn's
+        ``GaussianMixture(n_init=...)``). The first is the paper's initialisation; start k
+        (k = 2, …) begins instead from the candidate ranked k-th by that criterion (the
+        normalised |φᵀt|, with any ``initial_basis`` in every start). A fit costs about
+        ``n_init`` times as much; on Friedman #2 five starts reach EM's evidence where the
+        single path falls short more often (``bench/bench_friedman.py``).
 
     Attributes
     ----------
@@ -128,6 +135,8 @@ class RVM(BaseRVM):
     log_marginal_likelihood_ : final L (eq. 2.13), evaluated in the least-squares form
         (accurate to rounding);  scores_ : the tracked L after each iteration (its last
         entry can differ from it in the 6th digit on a near-collinear model)
+    init_evidences_ : (n_init,) the final L of every start (the kept one is their maximum;
+        ``n_iter_``, ``converged_``, ``scores_`` and ``diagnostics_`` are the kept start's)
     diagnostics_ : counts of tracked-vs-fresh evidence disagreements, jittered
         factorisations and refused actions
     """
@@ -147,6 +156,7 @@ class RVM(BaseRVM):
         fit_beta: bool = True,
         beta_schedule: str = "converged",
         max_cosine: float = DEFAULT_MAX_COSINE,
+        n_init: int = 1,
     ):
         self.kernel = kernel
         self.gamma = gamma
@@ -158,6 +168,7 @@ class RVM(BaseRVM):
         self.fit_beta = fit_beta
         self.beta_schedule = beta_schedule
         self.max_cosine = max_cosine
+        self.n_init = n_init
 
     def fit(self, X: Any, y: Any, initial_basis: Any = None, initial_targets: Any = None) -> "RVM":
         """Fit on (X, y). ``initial_basis`` (k, d) with ``initial_targets`` (k,) are the
@@ -168,36 +179,65 @@ class RVM(BaseRVM):
         kern = resolve_kernel(self)
         X = check_X(X, n_features=kernel_features(kern), estimator=self)
         y = check_y(y, X.shape[0])
-        n_init = 0
+        n_transfer = 0
         if initial_basis is not None:
             Xb = check_X(initial_basis, "initial_basis", n_features=X.shape[1], estimator=self)
             if initial_targets is None:
                 raise ValueError("initial_targets is required with initial_basis")
             tb = check_y(initial_targets, Xb.shape[0], "initial_targets", "initial_basis")
-            X, y, n_init = np.vstack([X, Xb]), np.concatenate([y, tb]), Xb.shape[0]
+            X, y, n_transfer = np.vstack([X, Xb]), np.concatenate([y, tb]), Xb.shape[0]
         elif initial_targets is not None:
             raise ValueError("initial_targets given without initial_basis")
         N = X.shape[0]
         Phi, exempt = design_matrix(kern(X, X), self.bias)
+        start = range(N - n_transfer, N)
         with single_threaded_blas():
-            st = SparseBayesState(Phi, y, clipped_initial_beta(self.beta_init, y), beta_limits(y),
-                                  active=range(N - n_init, N), exempt=exempt, max_cosine=self.max_cosine, copy=False)
-            del Phi  # the state keeps the normalised matrix
-            n_iter, converged, path = maximise_evidence(
-                [st], int(self.max_iter), float(self.tol), bool(self.fit_beta), self.beta_schedule, record=True)
-            act, alpha, mu, sigma = st.result()
+            if self.n_init == 1:
+                fits = [self._fit_from(Phi, y, start, exempt, None, n_transfer == 0, copy=False)]
+                del Phi  # the state keeps the normalised matrix
+            else:  # the starts share one normalised Φ
+                Phi, scale, usable = normalise_columns(Phi, copy=False)
+                fits = [self._fit_from(Phi, y, list(start) + extra, exempt, (scale, usable), n_transfer == 0)
+                        for extra in _extra_starts(Phi, y, usable, start, self.n_init)]
+        L = np.array([f[0].evidence_direct() for f in fits])
+        st, n_iter, converged, path = fits[int(np.argmax(L))]  # the first of equal maxima
+        act, alpha, mu, sigma = st.result()
         self.kernel_ = kern
         self.n_features_in_ = X.shape[1]
         store_solution(self, X, act, alpha, mu, sigma, N)
         self.beta_ = st.beta
         self.n_iter_ = n_iter
         self.converged_ = bool(converged)
-        self.log_marginal_likelihood_ = st.evidence_direct()
+        self.log_marginal_likelihood_ = float(L.max())
+        self.init_evidences_ = L
         self.scores_ = np.asarray(path)
         self.diagnostics_ = st.diagnostics
         if not converged:
             _warn_unconverged(self)
         return self
+
+    def _fit_from(self, Phi, y, active, exempt, normalised, cold_start, copy=True):
+        """One run of the sequential algorithm from the bases ``active`` (``cold_start``: no
+        transfer bases, so the start's β₀ is arbitrary): (state, iterations, converged, path
+        of L)."""
+        st = SparseBayesState(Phi, y, clipped_initial_beta(self.beta_init, y), beta_limits(y), active=active,
+                              exempt=exempt, max_cosine=self.max_cosine, normalised=normalised, copy=copy)
+        n_iter, converged, path = maximise_evidence(
+            [st], int(self.max_iter), float(self.tol), bool(self.fit_beta), self.beta_schedule, record=True,
+            cold_start=cold_start)
+        return st, n_iter, converged, path
+
+
+def _extra_starts(Phin, y, usable, start, n_init):
+    """The added bases of each start: none for the first (the paper's initialisation picks
+    its first add), then [j] for the candidates j ranked 2nd, 3rd, … by the normalised
+    |φ_jᵀt| (unit-norm columns ``Phin``; the ranking of the first add's gain, Tipping & Faul
+    sec. 4), skipping the bases every start holds. Fewer starts when fewer candidates."""
+    score = np.abs(y @ Phin)
+    score[~usable] = -np.inf
+    score[list(start)] = -np.inf
+    ranked = [int(j) for j in np.argsort(-score, kind="stable") if np.isfinite(score[j])]
+    return [[]] + [[j] for j in ranked[1:n_init]]
 
 
 def design_matrix(K: np.ndarray, bias: bool):

@@ -1368,15 +1368,18 @@ def update_beta(states: Sequence[SparseBayesState], limits: Tuple[float, float])
 
 def maximise_evidence(states: Sequence[SparseBayesState], max_iter: int, tol: float, fit_beta: bool = True,
                       beta_schedule: str = "converged", record: bool = False,
-                      beta_limits: Optional[Tuple[float, float]] = None) -> Tuple[int, bool, List[float]]:
+                      beta_limits: Optional[Tuple[float, float]] = None,
+                      cold_start: Optional[bool] = None) -> Tuple[int, bool, List[float]]:
     """Run the sequential algorithm on ``states`` (several share β: moRVM).
 
     Each round runs every state's α loop at the current β — to convergence (schedule
     "converged") or for the iterations left until the next scheduled β update
     ("reference") — then re-estimates β (:func:`update_beta`). The fit has converged when every
     α loop has and the β update gained at most ``tol``. A round with no α action counts as
-    one iteration. Returns (iterations, converged, evidence after each iteration if
-    ``record``)."""
+    one iteration. ``cold_start`` (None: every state starts from the empty model) says the
+    states start at the arbitrary β₀ rather than from a previous fit, which makes the
+    intermediate α loops inexact. Returns (iterations, converged, evidence after each
+    iteration if ``record``)."""
     if beta_schedule not in BETA_SCHEDULES:
         raise ValueError(f"beta_schedule must be one of {BETA_SCHEDULES} (got {beta_schedule!r})")
     limits = beta_limits if beta_limits is not None else states[0].beta_limits
@@ -1384,7 +1387,9 @@ def maximise_evidence(states: Sequence[SparseBayesState], max_iter: int, tol: fl
     it = 0
     # inexact intermediate loops for a cold start (from the empty model at the arbitrary β₀);
     # a warm start (the online RVM's previous fit) converges each loop at tol
-    inexact = fit_beta and beta_schedule == "converged" and all(st.M == 0 for st in states)
+    if cold_start is None:
+        cold_start = all(st.M == 0 for st in states)
+    inexact = fit_beta and beta_schedule == "converged" and cold_start
     if len(states) == 1 and not record and (beta_schedule == "converged" or not fit_beta):
         it, converged = states[0].maximise(max_iter, tol, fit_beta, inexact, limits)  # the same rounds, compiled
         return it, converged, path
