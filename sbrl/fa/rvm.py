@@ -193,14 +193,20 @@ class RVM(BaseRVM):
         start = range(N - n_transfer, N)
         with single_threaded_blas():
             if self.n_init == 1:
-                fits = [self._fit_from(Phi, y, start, exempt, None, n_transfer == 0, copy=False)]
+                best = self._fit_from(Phi, y, start, exempt, None, n_transfer == 0, copy=False)
                 del Phi  # the state keeps the normalised matrix
-            else:  # the starts share one normalised Φ
+                L = [best[0].evidence_direct()]
+            else:  # the starts share one normalised Φ; only the best fit so far is kept
                 Phi, scale, usable = normalise_columns(Phi, copy=False)
-                fits = [self._fit_from(Phi, y, list(start) + extra, exempt, (scale, usable), n_transfer == 0)
-                        for extra in _extra_starts(Phi, y, usable, start, self.n_init)]
-        L = np.array([f[0].evidence_direct() for f in fits])
-        st, n_iter, converged, path = fits[int(np.argmax(L))]  # the first of equal maxima
+                best, L = None, []
+                for extra in _extra_starts(Phi, y, usable, start, self.n_init):
+                    fit = self._fit_from(Phi, y, list(start) + extra, exempt, (scale, usable), n_transfer == 0)
+                    L.append(fit[0].evidence_direct())
+                    if best is None or L[-1] > max(L[:-1]):  # the first of equal maxima
+                        best = fit
+                    del fit
+        L = np.asarray(L)
+        st, n_iter, converged, path = best
         act, alpha, mu, sigma = st.result()
         self.kernel_ = kern
         self.n_features_in_ = X.shape[1]
