@@ -25,8 +25,10 @@ ARMS = ("orvm", "borvm", "morvm")  # the figure's panels (a), (b), (c)
 PAPER_RVS = {"orvm": 8, "borvm": 24, "morvm": 41}
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
 PAPER_NOTES_RUNS = ("the 90 paper runs (3 arms × 10 seeds × 3 readings) of 2026-12-15 at commit 727c4a0, and 90 "
-                    "runs of the primary reading with seeds 10-39")
-PAPER_NOTES_COMMITS = ("727c4a0",)
+                    "runs of the primary reading with seeds 10-39; checked against their re-run into an empty store "
+                    "on 2026-12-23 at commit 3538cd4, which gives every number quoted here (its per-step errors "
+                    "within 7e-9 of theirs; the share of fits stopped by max_iter corrected on that day)")
+PAPER_NOTES_COMMITS = ("727c4a0", "3538cd4")
 PAPER_NOTES = """\
 - **The order of the RV counts is too close to call; their size does not reproduce.** Our
   online RVMs end with 4.3 (oRVM), 4.8 (boRVM) and 12.5 (moRVM) RVs against the
@@ -36,11 +38,11 @@ PAPER_NOTES = """\
   RVs [0, 0.9]: still not clear of 0; the two counts overlap (2-7 RVs each; boRVM keeps
   more in 21 of the 40 seeds, as many in 9, fewer in 10). moRVM's lead is clear.
 - **Neither reading moves the counts**: a looser near-duplicate guard (4.2 / 4.8 / 12.1) or
-  up to 1000 iterations per sample (4.3 / 5.0 / 12.2; the 100-iteration bound stopped at
-  most 3% of the per-sample fits). Each update runs the fast marginal-likelihood algorithm
-  on the stored samples, which prunes redundant bases; the dissertation's implementation
-  evidently kept more of them, and its text does not say enough about its buffer rule and
-  stopping criterion to tell which step differs.
+  up to 1000 iterations per sample (4.3 / 5.0 / 12.2; under the primary reading the
+  100-iteration bound stops 0%, 5% and 10% of the per-sample fits). Each update runs the
+  fast marginal-likelihood algorithm on the stored samples, which prunes redundant bases;
+  the dissertation's implementation evidently kept more of them, and its text does not say
+  enough about its buffer rule and stopping criterion to tell which step differs.
 - **boRVM fits better than oRVM under every reading** (RMS against the true curve 0.08 vs
   0.18 under the primary reading)."""
 
