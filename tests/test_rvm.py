@@ -567,7 +567,7 @@ def test_extra_starts_follow_the_first_adds_ranking():
     usable = np.array([True, True, True, True])
     assert _extra_starts(Phin, y, usable, range(0), 4) == [[], [2], [0], [3]]
     assert _extra_starts(Phin, y, usable, range(0), 9) == [[], [2], [0], [3]]  # no more candidates
-    assert _extra_starts(Phin, y, usable, range(2, 3), 3) == [[], [0], [3]]  # 2 starts in the model
+    assert _extra_starts(Phin, y, usable, range(2, 3), 3) == [[], [0], [3]]  # 2: a transfer basis
     usable[0] = False
     assert _extra_starts(Phin, y, usable, range(0), 3) == [[], [2], [3]]
 

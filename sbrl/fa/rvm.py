@@ -121,8 +121,8 @@ class RVM(BaseRVM):
         ``GaussianMixture(n_init=...)``). The first is the paper's initialisation; start k
         (k = 2, …) begins instead from the candidate ranked k-th by that criterion (the
         normalised |φᵀt|, with any ``initial_basis`` in every start). A fit costs about
-        ``n_init`` times as much; on Friedman #2 five starts reach EM's evidence where the
-        single path falls short more often (``bench/bench_friedman.py``).
+        ``n_init`` times as much; on the Friedman benchmarks five starts reach the evidence of
+        EM's RVM on 88–100 of 100 draws, one start on 66–97 (``bench/bench_friedman.py``).
 
     Attributes
     ----------

@@ -70,12 +70,13 @@ is the ``beta_schedule``:
   first iterations, while the model has one or two bases, drives β to 1/var(t) and traps the
   fit in a poor optimum (Friedman #1: 8–10 RVs and evidence 40–60 nats below the optimum
   found otherwise); holding β while the α loop converges does not (the benchmark
-  ``bench/bench_friedman.py``). From a cold start (the empty model at the arbitrary
-  β₀) the intermediate α loops are inexact — the first stops when no action is worth
-  ROUND_TOL_FIRST = 1 nat, each later one when none is worth 1 % of the last β update's gain
-  — and only a loop at ``tol`` itself, followed by a β update worth no more than ``tol``, ends
-  the fit (5× fewer iterations on Friedman #1 at N = 1000; each block step still raises L).
-  A warm start (the online RVM's previous RVs and β) converges every α loop at ``tol``.
+  ``bench/bench_friedman.py``). From a cold start (the empty model, or the one basis of
+  a later start of ``RVM(n_init=...)``, at the arbitrary β₀) the intermediate α loops are
+  inexact — the first stops when no action is worth ROUND_TOL_FIRST = 1 nat, each later one
+  when none is worth 1 % of the last β update's gain — and only a loop at ``tol`` itself,
+  followed by a β update worth no more than ``tol``, ends the fit (5× fewer iterations on
+  Friedman #1 at N = 1000; each block step still raises L). A warm start (the online RVM's
+  previous RVs and β, or the transfer step's bases) converges every α loop at ``tol``.
 - ``"reference"``: SparseBayes's default, every iteration for the first 10, then every 5th,
   and whenever the α loop has converged.
 
