@@ -541,19 +541,30 @@ def test_fixed_basis_switches_off_a_near_duplicate_basis():
     assert FixedBasisRVM(basis=copies, gamma=GAMMA).fit(X, y).active_.tolist() == [True, True, False, True]
 
 
+def friedman3(seed):
+    """Friedman #3 as the benchmark draws it: 240 points, noise sd 0.1, standardised inputs."""
+    from sklearn.datasets import make_friedman3
+
+    X, y = make_friedman3(240, noise=0.1, random_state=seed)
+    return (X - X.mean(0)) / X.std(0), y
+
+
+def independent_evidence(m, X, y, gamma):
+    """L of a fitted RVM's RVs, α and β on the raw RBF design (QR form), bias column when
+    the bias is in the model."""
+    Phi, alpha = RBFKernel(gamma)(X, m.relevance_vectors_), m.alpha_
+    if np.isfinite(m.intercept_alpha_):
+        Phi, alpha = np.hstack([Phi, np.ones((len(y), 1))]), np.append(alpha, m.intercept_alpha_)
+    return core.log_evidence_direct(Phi, y, alpha, m.beta_)
+
+
 def test_the_reported_evidence_is_that_of_the_fitted_rvs_on_a_near_collinear_model():
     """Friedman #3 (standardised inputs, a wide kernel: cond(Σ⁻¹) ≈ 5e8): the reported L is
     the least-squares evaluation on the raw design of the fitted RVs, α and β, to rounding —
     the tracked L, whose β²‖z‖² cancels βtᵀt, is off there in the 8th digit."""
-    from sklearn.datasets import make_friedman3
-
-    X, y = make_friedman3(240, noise=0.1, random_state=74)
-    X = (X - X.mean(0)) / X.std(0)
+    X, y = friedman3(74)
     m = RVM(gamma=0.0464).fit(X, y)
-    Phi, alpha = RBFKernel(0.0464)(X, m.relevance_vectors_), m.alpha_
-    if np.isfinite(m.intercept_alpha_):
-        Phi, alpha = np.hstack([Phi, np.ones((len(y), 1))]), np.append(alpha, m.intercept_alpha_)
-    assert m.log_marginal_likelihood_ == pytest.approx(core.log_evidence_direct(Phi, y, alpha, m.beta_), rel=1e-10)
+    assert m.log_marginal_likelihood_ == pytest.approx(independent_evidence(m, X, y, 0.0464), rel=1e-10)
     assert m.scores_[-1] == pytest.approx(m.log_marginal_likelihood_, rel=1e-6)
 
 
@@ -576,21 +587,14 @@ def test_several_starts_keep_the_highest_evidence():
     """Friedman #3 at a wide kernel, where the one-basis-at-a-time path ends in different
     local maxima from different first bases: n_init=5 keeps the best of five fits, the first
     of which is the default fit bit for bit, and reports that fit's own evidence."""
-    from sklearn.datasets import make_friedman3
-
-    X, y = make_friedman3(240, noise=0.1, random_state=3)
-    X = (X - X.mean(0)) / X.std(0)
+    X, y = friedman3(3)
     one = RVM(gamma=0.1).fit(X, y)
     five = RVM(gamma=0.1, n_init=5).fit(X, y)
     assert five.init_evidences_.shape == (5,) and one.init_evidences_.shape == (1,)
     assert five.init_evidences_[0] == one.log_marginal_likelihood_
     assert five.log_marginal_likelihood_ == five.init_evidences_.max()
     assert np.ptp(five.init_evidences_) > 1e-3  # the starts do reach different maxima here
-    Phi, alpha = RBFKernel(0.1)(X, five.relevance_vectors_), five.alpha_
-    if np.isfinite(five.intercept_alpha_):
-        Phi, alpha = np.hstack([Phi, np.ones((len(y), 1))]), np.append(alpha, five.intercept_alpha_)
-    assert five.log_marginal_likelihood_ == pytest.approx(core.log_evidence_direct(Phi, y, alpha, five.beta_),
-                                                          rel=1e-10)
+    assert five.log_marginal_likelihood_ == pytest.approx(independent_evidence(five, X, y, 0.1), rel=1e-10)
     again = RVM(gamma=0.1, n_init=5).fit(X, y)
     assert np.array_equal(again.init_evidences_, five.init_evidences_)
     assert np.array_equal(again.coef_, five.coef_)

@@ -191,20 +191,15 @@ class RVM(BaseRVM):
         N = X.shape[0]
         Phi, exempt = design_matrix(kern(X, X), self.bias)
         start = range(N - n_transfer, N)
+        Phi, scale, usable = normalise_columns(Phi, copy=False)  # in place, shared by the starts
         with single_threaded_blas():
-            if self.n_init == 1:
-                best = self._fit_from(Phi, y, start, exempt, None, n_transfer == 0, copy=False)
-                del Phi  # the state keeps the normalised matrix
-                L = [best[0].evidence_direct()]
-            else:  # the starts share one normalised Φ; only the best fit so far is kept
-                Phi, scale, usable = normalise_columns(Phi, copy=False)
-                best, L = None, []
-                for extra in _extra_starts(Phi, y, usable, start, self.n_init):
-                    fit = self._fit_from(Phi, y, list(start) + extra, exempt, (scale, usable), n_transfer == 0)
-                    L.append(fit[0].evidence_direct())
-                    if best is None or L[-1] > max(L[:-1]):  # the first of equal maxima
-                        best = fit
-                    del fit
+            best, L = None, []  # only the best fit so far is kept
+            for extra in _extra_starts(Phi, y, usable, start, self.n_init):
+                fit = self._fit_from(Phi, y, list(start) + extra, exempt, (scale, usable), n_transfer == 0)
+                L.append(fit[0].evidence_direct())
+                if best is None or L[-1] > max(L[:-1]):  # the first of equal maxima
+                    best = fit
+                del fit
         L = np.asarray(L)
         st, n_iter, converged, path = best
         act, alpha, mu, sigma = st.result()
@@ -222,12 +217,12 @@ class RVM(BaseRVM):
             _warn_unconverged(self)
         return self
 
-    def _fit_from(self, Phi, y, active, exempt, normalised, cold_start, copy=True):
-        """One run of the sequential algorithm from the bases ``active`` (``cold_start``: no
-        transfer bases, so the start's β₀ is arbitrary): (state, iterations, converged, path
-        of L)."""
-        st = SparseBayesState(Phi, y, clipped_initial_beta(self.beta_init, y), beta_limits(y), active=active,
-                              exempt=exempt, max_cosine=self.max_cosine, normalised=normalised, copy=copy)
+    def _fit_from(self, Phin, y, active, exempt, normalised, cold_start):
+        """One run of the sequential algorithm on the unit-norm candidates ``Phin`` (with their
+        ``normalised`` = (norms, usable)) from the bases ``active`` (``cold_start``: no transfer
+        bases, so the start's β₀ is arbitrary): (state, iterations, converged, path of L)."""
+        st = SparseBayesState(Phin, y, clipped_initial_beta(self.beta_init, y), beta_limits(y), active=active,
+                              exempt=exempt, max_cosine=self.max_cosine, normalised=normalised)
         n_iter, converged, path = maximise_evidence(
             [st], int(self.max_iter), float(self.tol), bool(self.fit_beta), self.beta_schedule, record=True,
             cold_start=cold_start)
@@ -239,6 +234,8 @@ def _extra_starts(Phin, y, usable, start, n_init):
     its first add), then [j] for the candidates j ranked 2nd, 3rd, … by the normalised
     |φ_jᵀt| (unit-norm columns ``Phin``; the ranking of the first add's gain, Tipping & Faul
     sec. 4), skipping the bases every start holds. Fewer starts when fewer candidates."""
+    if n_init == 1:
+        return [[]]
     score = np.abs(y @ Phin)
     score[~usable] = -np.inf
     score[list(start)] = -np.inf
