@@ -1,6 +1,7 @@
 # sbrl — reproduce Lee (2017), Sparse Bayesian Reinforcement Learning.
 #   make setup                  the virtual environment (.venv) with every extra
-#   make test                   the test suite (smoke profile; what CI runs)
+#   make test                   the test suite (smoke profile; what CI runs), then its numerical
+#                               tests again for a generic CPU (make test-generic-cpu)
 #   make reproduce-fig-3.1      one figure: its sweep (arms x seeds, parallel), then its report
 #   make reproduce-fig-3.1 PROFILE=smoke   the same at tiny scale (report in outputs/smoke-reports)
 #   make reproduce-all | report | mlflow-ui | bench | clean
@@ -16,7 +17,7 @@ FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 table-4.1 fig-4.6 fig
 SWEEP = $(PY) -m sbrl -m hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS) profile=$(PROFILE)
 experiment_of = $(subst .,_,$(subst -,_,$(1)))
 
-.PHONY: setup test reproduce-all report mlflow-ui bench clean clean-runs
+.PHONY: setup test test-generic-cpu reproduce-all report mlflow-ui bench clean clean-runs
 
 setup: $(VENV)/.installed
 
@@ -27,8 +28,18 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[dev,bench,box2d,cluster]"
 	touch $@
 
+# The suite, then its numerical tests once more as another CPU would run them: numba
+# compiling for a generic x86-64/aarch64 CPU (no FMA, no AVX) and numpy's optional SIMD loops
+# off, so that a test that holds only for this CPU's exp or fused multiply-adds fails here.
+NUMERIC_TESTS = tests/test_kernels.py tests/test_online_rvm.py tests/test_rvm.py tests/test_scg.py \
+	tests/test_action_search.py tests/test_svr.py
 test: setup
 	$(PY) -m pytest -q
+	$(MAKE) --no-print-directory test-generic-cpu
+
+test-generic-cpu: setup
+	NUMBA_CPU_NAME=generic NPY_DISABLE_CPU_FEATURES="$$($(PY) -c 'import numpy; core = getattr(numpy, "_core", None) or numpy.core; print(" ".join(core._multiarray_umath.__cpu_dispatch__))')" \
+		$(PY) -m pytest -q -p no:cacheprovider $(NUMERIC_TESTS)
 
 # make reproduce-fig-4.3 → the fig_4_3 sweep, then the fig-4.3 report.
 reproduce-%: setup

@@ -27,8 +27,8 @@ chain rule of the normalisation: ∂k/∂x = -2γ k(x, y) (x̃ - ỹ) / σ.
 :class:`RBFKernel` is the one implementation of this kernel in the package. The online RVMs
 evaluate it once per RL step on a few rows, so it has a low-overhead path: its validated
 standardisation and γ are read once per parameter value (:meth:`RBFKernel.parts`), small
-matrices of fewer than 8 features are computed by a compiled loop (bit for bit the values
-of ``cdist``, which the others use), :meth:`RBFKernel.normalised_matrix` takes
+matrices of fewer than 8 features are computed by a compiled loop (the values of ``cdist``,
+which the others use, to rounding: the same bits where neither fuses multiply-adds), :meth:`RBFKernel.normalised_matrix` takes
 already-normalised rows (e.g. cached relevance vectors), and :meth:`RBFKernel.expansion`
 computes Σ_i w_i k(x, c_i) compiled (the RVM-RL target's action-selection cost,
 :mod:`sbrl.fa.target`). The formula −γ‖x̃ − ỹ‖² is written once, in ``_rbf_exponent``.
@@ -142,9 +142,9 @@ def _rbf_expansion(Xn, Cn, w, gamma):
 
 
 #: The compiled matrix is used below this many features (cdist sums the squares in order
-#: there too, so both give the same bits — tests/test_kernels.py checks it; from 8 features
-#: on cdist may sum them in another order) and up to this many entries (beyond, cdist is
-#: as fast or faster).
+#: there too, so both give the same bits where neither fuses multiply-adds, as on x86-64;
+#: tests/test_kernels.py asserts the rounding bound; from 8 features on cdist may sum them in
+#: another order) and up to this many entries (beyond, cdist is as fast or faster).
 _COMPILED_MAX_FEATURES = 8
 _COMPILED_MAX_ENTRIES = 4096
 

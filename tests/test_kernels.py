@@ -106,26 +106,43 @@ def _cdist_reference(kern, X, Y):
     return np.exp(K, out=K)
 
 
+def _assert_same_kernel(K, ref, gamma_d2, d):
+    """Two evaluations of exp(−γ d²) whose d² was summed by two code paths (the compiled
+    loop, cdist): each d² is within d·ε of the other's (sums of d non-negative squares;
+    another order, or a fused multiply-add where the CPU contracts one), so each kernel value
+    is within ((d + 1)·γd² + 2)·ε of the other relatively (exp's relative change is the
+    exponent's absolute change; one more rounding each of γ·d² and of exp)."""
+    K, ref = np.asarray(K), np.asarray(ref)
+    assert K.shape == ref.shape
+    bound = ((d + 1) * np.abs(gamma_d2) + 2) * np.finfo(float).eps * ref
+    assert np.all(np.abs(K - ref) <= bound), np.abs(K - ref).max()
+
+
 @pytest.mark.parametrize("d", [1, 2, 3, 7, 8, 11])
 @pytest.mark.parametrize("bounded", [False, True])
-def test_fast_rbf_is_the_kernel_bit_for_bit(d, bounded):
+def test_fast_rbf_is_the_kernel_to_rounding(d, bounded):
     """Small matrices (the online RVMs' per-step calls, compiled below 8 features) and large
-    ones (cdist) give the cdist values exactly, whether called on raw inputs, on
-    pre-normalised rows (normalised_matrix) or on non-contiguous inputs."""
+    ones (cdist) give the cdist formula's values to rounding (on x86-64 CPUs, where neither
+    contracts the squares into a fused multiply-add, bit for bit); one path called on raw
+    inputs, on pre-normalised rows (normalised_matrix) or on non-contiguous inputs gives the
+    same bits, which is a property of the code."""
     rng = np.random.default_rng(d)
     kern = RBFKernel(0.37, bounds=([-2.0] * d, [3.0] * d) if bounded else None)
     X, Y = rng.uniform(-2, 3, size=(5, d)), rng.uniform(-2, 3, size=(13, d))
+    exponent = lambda A, B: -0.37 * cdist(kern.normalise(A), kern.normalise(B), "sqeuclidean")  # noqa: E731
     ref = _cdist_reference(kern, X, Y)
-    np.testing.assert_array_equal(kern(X, Y), ref)
-    np.testing.assert_array_equal(kern.normalised_matrix(kern.normalise(X), kern.normalise(Y)), ref)
-    np.testing.assert_array_equal(kern(np.asfortranarray(X), np.hstack([Y, Y])[:, :d]), ref)
-    np.testing.assert_array_equal(kern(X[:1], Y), ref[:1])
-    np.testing.assert_array_equal(kern(X), _cdist_reference(kern, X, X))
+    K = kern(X, Y)
+    _assert_same_kernel(K, ref, exponent(X, Y), d)
+    np.testing.assert_array_equal(kern.normalised_matrix(kern.normalise(X), kern.normalise(Y)), K)
+    np.testing.assert_array_equal(kern(np.asfortranarray(X), np.hstack([Y, Y])[:, :d]), K)
+    np.testing.assert_array_equal(kern(X[:1], Y), K[:1])
+    _assert_same_kernel(kern(X), _cdist_reference(kern, X, X), exponent(X, X), d)
     np.testing.assert_array_equal(kern.normalised_matrix(kern.normalise(X)), kern(X))
     big = rng.uniform(-2, 3, size=(400, d))  # 400 × 13 entries: past the compiled path's size
     K_big = kern(big, Y)
-    np.testing.assert_array_equal(K_big, _cdist_reference(kern, big, Y))
-    np.testing.assert_array_equal(np.vstack([kern(big[i : i + 40], Y) for i in range(0, 400, 40)]), K_big)
+    np.testing.assert_array_equal(K_big, _cdist_reference(kern, big, Y))  # the same cdist path
+    _assert_same_kernel(np.vstack([kern(big[i : i + 40], Y) for i in range(0, 400, 40)]), K_big,
+                        exponent(big, Y), d)
 
 
 def test_expansion_is_the_weighted_kernel_sum():

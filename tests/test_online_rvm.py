@@ -7,6 +7,8 @@ from sklearn.base import clone
 from sbrl.fa import RVM, MultiOutputRVM, OnlineRVM, load_npz
 from sbrl.kernels import RBFKernel
 
+from numerics import EXP_ULP, assert_sum_close, assert_ulp, nudged
+
 GAMMA = 0.1
 X_TEST = np.linspace(-10, 10, 500)[:, None]
 SINC = np.sinc(X_TEST[:, 0] / np.pi)
@@ -320,11 +322,16 @@ def test_warm_started_fits_are_exact_and_never_lose_evidence():
 
 
 @pytest.mark.parametrize("bias", [False, True])
-def test_refreshed_targets_are_the_predictions_bit_for_bit(bias):
+def test_refreshed_targets_are_the_predictions_to_rounding(bias):
+    """The refreshed targets take their kernel values from ``gram_`` (computed by the
+    compiled step, libm's exp), ``predict`` from the kernel (numpy's exp): the same weighted
+    sums of kernel values that may differ by EXP_ULP, so within EXP_ULP + (number of terms)
+    ulp of Σ|w_r k(x, x_r)| (tests/numerics.py; equal bits on CPUs whose two exps agree)."""
     X, y = sorted_sinc(9, n=40)
     m = stream(OnlineRVM(buffer_size=6, gamma=GAMMA, bias=bias), X, y)
     m._refresh_targets()
-    np.testing.assert_array_equal(m.stored_t_, m.predict(m.stored_X_))
+    terms = np.abs(m._features(m.stored_X_)) @ np.abs(m._weights())
+    assert_sum_close(m.stored_t_, m.predict(m.stored_X_), terms, EXP_ULP + len(m._weights()), "refreshed targets")
 
 
 @pytest.mark.parametrize("bias", [False, True])
@@ -363,10 +370,19 @@ def test_small_predict_fast_path_keeps_inputs_and_errors():
     assert x.tolist() == [[0.5], [-3.0]]  # inputs untouched
 
 
+#: How far the compiled rounds' values may be from the Python rounds': the two run the same
+#: sequence of operations (the compiled β update sums in numpy's pairwise order), so on
+#: IEEE machines they give the same bits; a numpy that summed in another order would move a
+#: value by a few ulp of its terms, far below this.
+ROUNDS_RTOL = 1e-12
+
+
 @pytest.mark.parametrize("warm", [False, True])
-def test_the_compiled_rounds_are_the_python_rounds_bit_for_bit(warm):
+def test_the_compiled_rounds_are_the_python_rounds(warm):
     """One state's fit runs compiled (maximise_evidence without a recorded path); with a path
-    it runs the same rounds in Python. Both take the same actions and give the same bits."""
+    it runs the same rounds in Python (the α loops compiled, the β updates in numpy). Both
+    take the same actions (iterations, adds, re-estimates, deletes, the same RVs) and give the
+    same values within ROUNDS_RTOL."""
     rng = np.random.default_rng(3)
     for _ in range(20):
         Phi, y, beta, limits, active, alpha, extra_n, extra_rss = _random_problem(rng)
@@ -379,9 +395,11 @@ def test_the_compiled_rounds_are_the_python_rounds_bit_for_bit(warm):
             n_iter, converged, _ = maximise_evidence([st], 1000, 1e-5, record=record)
             fits.append((n_iter, converged, st.beta, st.L, *st.result(), st.diagnostics))
         (a, b) = fits
-        assert a[:4] == b[:4] and a[-1] == b[-1]
-        for x, z in zip(a[4:-1], b[4:-1]):
-            np.testing.assert_array_equal(x, z)
+        assert a[:2] == b[:2] and a[-1] == b[-1]  # iterations, convergence, the actions' counts
+        assert a[2] == pytest.approx(b[2], rel=ROUNDS_RTOL) and a[3] == pytest.approx(b[3], rel=ROUNDS_RTOL)
+        np.testing.assert_array_equal(a[4], b[4])  # the same bases in the model
+        for x, z in zip(a[5:-1], b[5:-1]):
+            np.testing.assert_allclose(x, z, rtol=ROUNDS_RTOL, atol=ROUNDS_RTOL * np.abs(z).max(initial=0.0))
 
 
 def test_compiled_bookkeeping_equals_the_numpy_expressions():
@@ -429,17 +447,48 @@ class _UncompiledRBF(RBFKernel):
     the kernel object instead of computing it compiled."""
 
 
+class _OtherExpRBF(_UncompiledRBF):
+    """The uncompiled kernel with an ``exp`` that rounds otherwise: about 5% of its values
+    one ulp off (tests/numerics.py's ``nudged``), as numpy's AVX-512 exp is from libm's."""
+
+    def __call__(self, X, Y=None):
+        return nudged(super().__call__(X, Y))
+
+
 @pytest.mark.parametrize("bias", [False, True])
 @pytest.mark.parametrize("bounds", [None, [[-12.0], [12.0]]])
-def test_the_compiled_kernel_column_is_the_kernels_bit_for_bit(bias, bounds):
+def test_the_compiled_kernel_column_is_the_kernels_to_rounding(bias, bounds):
+    """The online step computes an RBF kernel's new column compiled (libm's exp); at every
+    step its stored Gram matrix is the kernel object's (numpy's exp) within EXP_ULP."""
+    X, y = sorted_sinc(3, n=60)
+    X = X[np.random.default_rng(0).permutation(len(X))]
+    kern = RBFKernel(GAMMA, bounds)
+    fast = OnlineRVM(buffer_size=5, kernel=kern, bias=bias)
+    for x_row, t in zip(X, y):
+        fast.partial_fit(x_row[None, :], [t])
+        assert_ulp(fast.gram_, kern(fast.stored_X_), EXP_ULP, "gram_")
+
+
+#: How far the predictions of two online fits fed kernel values a few ulp apart may drift
+#: over a stream. Not rounding: a fit stops when its α changes fall below ``tol``, and a
+#: last-digit change can take one more or one less round or flip a later add/delete
+#: decision, so what two such fits share is their predictions, to about the stopping rule's
+#: precision (measured: 4e-9 on the worst of these streams; targets are of order 1).
+PREDICT_ATOL = 1e-7
+
+
+@pytest.mark.parametrize("bias", [False, True])
+@pytest.mark.parametrize("bounds", [None, [[-12.0], [12.0]]])
+@pytest.mark.parametrize("kernel", [_UncompiledRBF, _OtherExpRBF])
+def test_fits_fed_kernel_values_ulps_apart_predict_alike(bias, bounds, kernel):
+    """The same stream through the compiled kernel column and through the kernel object
+    (``_UncompiledRBF``; ``_OtherExpRBF``, whose exp really rounds otherwise, whatever this
+    CPU's exps do): the predictions agree within PREDICT_ATOL after every sample."""
     X, y = sorted_sinc(3, n=60)
     X = X[np.random.default_rng(0).permutation(len(X))]
     fast = OnlineRVM(buffer_size=5, kernel=RBFKernel(GAMMA, bounds), bias=bias)
-    plain = OnlineRVM(buffer_size=5, kernel=_UncompiledRBF(GAMMA, bounds), bias=bias)
+    plain = OnlineRVM(buffer_size=5, kernel=kernel(GAMMA, bounds), bias=bias)
     for x_row, t in zip(X, y):
         fast.partial_fit(x_row[None, :], [t])
         plain.partial_fit(x_row[None, :], [t])
-        for name in ("gram_", "stored_X_", "stored_t_", "stored_alpha_", "coef_", "alpha_", "sigma_"):
-            np.testing.assert_array_equal(getattr(fast, name), getattr(plain, name), err_msg=name)
-        assert fast.beta_ == plain.beta_ and fast.log_marginal_likelihood_ == plain.log_marginal_likelihood_
-    np.testing.assert_array_equal(fast.predict(X), plain.predict(X))
+        np.testing.assert_allclose(fast.predict(X_TEST), plain.predict(X_TEST), rtol=0, atol=PREDICT_ATOL)

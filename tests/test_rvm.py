@@ -13,6 +13,8 @@ from sklearn.exceptions import ConvergenceWarning, NotFittedError
 
 from sbrl.fa import RVM, FixedBasisRVM, MultiOutputRVM, OnlineRVM, load_npz, save_npz
 from sbrl.fa import posterior as core
+
+from numerics import assert_sum_close
 from sbrl.fa.rvm import design_matrix
 from sbrl.fa.sequential import REFERENCE_MAX_COSINE, SparseBayesState, maximise_evidence, update_beta
 from sbrl.kernels import ProductKernel, RBFKernel
@@ -666,8 +668,12 @@ def test_a_jittered_factorisation_warns():
 
 
 # The factorisation kernels of the sequential algorithm are written for speed (rows instead of
-# columns, several sums side by side); each must give the bits of the plain textbook loop,
-# compiled with the same flags, or every committed run would change.
+# columns, several sums side by side), each sum in the textbook loop's order. Compiled with
+# the same flags they give the plain loop's bits wherever the compiler fuses (or does not
+# fuse) multiply-adds alike in both, as on every machine this project has run on; what is
+# asserted is the bound any two such evaluations meet: each entry within FACTOR_ULP·M ulp of
+# the scale of its row of terms (a sum of M products, one rounding each, fused or not).
+FACTOR_ULP = 4
 _plain = numba.njit(fastmath={"contract"})
 
 
@@ -722,7 +728,7 @@ def _plain_matvec(A, M, x, out):
 
 
 @pytest.mark.parametrize("M", [0, 1, 2, 3, 4, 5, 7, 8, 13, 40])
-def test_factorisation_kernels_give_the_bits_of_the_plain_loops(M):
+def test_factorisation_kernels_are_the_plain_loops_to_rounding(M):
     from sbrl.fa import sequential as sq
 
     rng = np.random.default_rng(M)
@@ -731,43 +737,62 @@ def test_factorisation_kernels_give_the_bits_of_the_plain_loops(M):
     cap = M + 2  # the state's arrays are larger than the model
     R, R_plain = np.full((cap, cap), np.nan), np.full((cap, cap), np.nan)
     assert sq._cholesky(H, M, R) and _plain_cholesky(H, M, R_plain)
-    assert np.array_equal(R[:M, :M], R_plain[:M, :M])
+    n = FACTOR_ULP * max(M, 1)
+    # R_ji = (H_ji − Σ_k R_kj R_ki) / R_jj: its terms sum to at most sqrt(H_jj H_ii) in absolute
+    # value (Cauchy–Schwarz, Σ_k R_ki² ≤ H_ii), divided by the pivot R_jj
+    root = np.sqrt(np.diag(H))
+    scale = np.outer(root, root) / np.diag(R_plain[:M, :M])[:, None]
+    assert_sum_close(R[:M, :M], R_plain[:M, :M], scale, n, "Cholesky factor")
+    R = R_plain  # each kernel from the same input: what is compared is the kernel, not its input's rounding
     Ri_plain, Sig_plain = _plain_inverse_and_sigma(R[:M, :M].copy(), M)
     RiT = sq._inverse_transposed(R, M)
-    assert np.array_equal(RiT.T, Ri_plain)
+    # R⁻¹'s column j is a back substitution: its rounding scales with |R⁻¹| |R| |R⁻¹|
+    absRi = np.abs(Ri_plain)
+    assert_sum_close(RiT.T, Ri_plain, absRi @ np.abs(R[:M, :M]) @ absRi, n, "R⁻¹")
     Sig = np.zeros((cap, cap))
-    Ri = np.ascontiguousarray(RiT.T)
+    Ri = np.ascontiguousarray(Ri_plain)
     for i in range(M):
         sq._sym_row(Ri, M, i, Sig)
-    assert np.array_equal(Sig[:M, :M], Sig_plain)
+    assert_sum_close(Sig[:M, :M], Sig_plain, absRi @ absRi.T, n, "Σ = R⁻¹R⁻ᵀ")
     S = rng.standard_normal((cap, cap))
     x = rng.standard_normal(cap)
     out, out_plain = np.zeros(cap), np.zeros(cap)
     sq._matvec(S, M, x, out)
     _plain_matvec(S, M, x, out_plain)
-    assert np.array_equal(out, out_plain)
+    assert_sum_close(out, out_plain, np.abs(S[:, :M]) @ np.abs(x[:M]) if M else np.zeros(cap), n, "S x")
     if M >= 2:  # a pivot that is not positive is reported, as before
         H_bad = H.copy()
         H_bad[M - 1, M - 1] = -1.0
         assert not sq._cholesky(H_bad, M, R) and not _plain_cholesky(H_bad, M, R_plain)
 
 
-def test_the_compiled_noise_statistics_have_numpys_bits():
+def test_the_compiled_noise_statistics_are_numpys_sums():
     """posterior's compiled sums (used inside the online RVM's compiled step) follow numpy's
-    pairwise summation exactly; the β limits and start are the formulas on those sums."""
+    pairwise summation (the same bits on IEEE machines, as numpy sums today); any two
+    summation orders of n terms are within (n − 1)·ε·Σ|terms| of each other (Higham's bound),
+    which is what is asserted. The β limits and start are the formulas on those sums."""
     from sbrl.fa import posterior as P
 
     rng = np.random.default_rng(5)
     for n in list(range(0, 300)) + [511, 1000, 4097, 20001]:
         a = rng.standard_normal((n, 2)) * 10.0 ** rng.uniform(-3, 3, (n, 2)) + rng.uniform(-5, 5)
         col = a[:, 1]  # strided
-        assert P._pairwise_sum(np.ascontiguousarray(col), 0, n) == np.add.reduce(col)
+        ulps = max(n - 1, 1)
+        assert_sum_close(P._pairwise_sum(np.ascontiguousarray(col), 0, n), np.add.reduce(col),
+                         np.add.reduce(np.abs(col)), ulps, f"the sum of {n}")
         if n == 0:
             continue
         m = np.add.reduce(col) / n
         ms, var = np.add.reduce(col * col) / n, np.add.reduce((col - m) * (col - m)) / n
-        assert P.mean_square_and_var(col) == (ms, var)
+        got_ms, got_var = P.mean_square_and_var(col)
+        assert_sum_close(got_ms, ms, ms, ulps + 1, "mean square")
+        # the variance's terms carry the mean's own rounding: 2·|m − m̂|·Σ|x − m|/n more
+        assert_sum_close(got_var, var, var + 2 * np.abs(col - m).mean() * (np.abs(col).mean() + abs(m)),
+                         3 * ulps + 3, "variance")
         var_cap = max(var, 1e-12 * max(1.0, ms))
-        assert P.beta_limits(col) == (P.BETA_MIN_FACTOR / max(ms, var_cap, 1e-12), P.BETA_MAX_FACTOR / var_cap)
-        assert P.initial_beta(col) == 1.0 / (0.01 * (var if var > 1e-12 * max(1.0, ms) else ms))
+        lo, hi = P.beta_limits(col)
+        assert lo == pytest.approx(P.BETA_MIN_FACTOR / max(ms, var_cap, 1e-12), rel=4 * ulps * np.finfo(float).eps)
+        assert hi == pytest.approx(P.BETA_MAX_FACTOR / var_cap, rel=4 * ulps * np.finfo(float).eps)
+        assert P.initial_beta(col) == pytest.approx(
+            1.0 / (0.01 * (var if var > 1e-12 * max(1.0, ms) else ms)), rel=4 * ulps * np.finfo(float).eps)
     assert P.mean_square_and_var(np.zeros(0)) == (0.0, 0.0) and P.initial_beta([0.0]) == 100.0

@@ -25,8 +25,10 @@ the new kernel column, computed compiled for an RBF kernel with the formula and 
 order, and the sequential algorithm's setup), the α/β rounds of :mod:`sbrl.fa.sequential`
 compiled for a single output, and :func:`_decremental_step` (step 3: the buffer selection
 and the shrunk store). The compiled steps only copy, compare and repeat the numpy
-expressions they replace in numpy's order, so the fit is the same bit for bit
-(tests/test_online_rvm.py, tests/test_rvm.py); ``bench/bench_rvm.py`` times a row. The
+expressions they replace in numpy's order, so the fit is the same to rounding: the same bits
+where libm's exp (compiled) and numpy's agree, as on AVX2 machines; an ulp apart on some
+kernel values where they do not, as on AVX-512 ones (tests/test_online_rvm.py and
+tests/test_rvm.py state the bounds); ``bench/bench_rvm.py`` times a row. The
 targets refresh reads k(x_j, x_r) off ``gram_`` instead of evaluating the kernel.
 
 The posterior (μ, Σ) reported after a sample is the one fitted on the stored samples
@@ -268,7 +270,8 @@ class OnlineRVM(BaseRVM):
         """stored_t_ ← the current predictive mean at the stored inputs. The kernel values
         k(x_j, x_r) between stored samples and RVs are the columns of ``gram_`` of the RVs
         (the RVs are stored samples; kernels are symmetric), so no kernel is evaluated: the
-        result is ``predict``'s (bit for bit with an RBF kernel)."""
+        result is ``predict``'s, to the rounding of two exps (the compiled step's libm exp and
+        numpy's, equal on some CPUs, an ulp apart on others; tests/test_online_rvm.py)."""
         if hasattr(self, "beta_") and len(self.stored_X_):
             K = _rv_columns(self.gram_, self.stored_alpha_, bool(self.bias))  # C order, as the kernel's matrix
             if K.shape[1] != len(self.coef_) + bool(self.bias):  # pragma: no cover - a store not written here

@@ -100,12 +100,15 @@ plus O(M_cand·M) amortised, at matrix-product speed. The α loop runs compiled 
 for the products, limited to one thread by the estimators, so that fits are reproducible
 bit for bit). The loops of a full recomputation (the Cholesky factor, R⁻¹, Σ = R⁻¹R⁻ᵀ) and
 an add's ΣΦ_inᵀφ_i run along contiguous rows with up to four independent sums side by
-side, each sum still in the textbook loop's order: they give its bits (tests/test_rvm.py).
+side, each sum still in the textbook loop's order: they give its bits wherever the
+compiler fuses multiply-adds alike in both (tests/test_rvm.py asserts the rounding bound).
 The outer loop over β updates is :func:`maximise_evidence`: in Python for several outputs
 sharing one β (moRVM, section 3.1.2), for the reference schedule and when the evidence path
 is recorded; compiled, the same rounds (:func:`_maximise_one`), for one state otherwise —
 the online RVM fits one small problem per sample, where Python's call overhead would cost
-more than the fit. The two give the same bits (tests/test_online_rvm.py).
+more than the fit. The two run the same operations in the same order (the compiled β update
+sums in numpy's pairwise order): the same bits on the machines tried, the same actions and
+values within 1e-12 asserted (tests/test_online_rvm.py).
 """
 
 from __future__ import annotations
