@@ -4,6 +4,7 @@
 #                               tests again for a generic CPU (make test-generic-cpu)
 #   make reproduce-fig-3.1      one figure: its sweep (arms x seeds, parallel), then its report
 #   make reproduce-fig-3.1 PROFILE=smoke   the same at tiny scale (report in outputs/smoke-reports)
+#   make study-fig_6_2_gamma    a study (conf/study/): a sweep over a setting the text leaves open
 #   make reproduce-all | report | mlflow-ui | bench | clean
 PYTHON ?= python3
 VENV   ?= .venv
@@ -53,6 +54,12 @@ reproduce-fig-4.7: reproduce-fig-4.6
 reproduce-fig-5.6: reproduce-fig-5.5
 
 reproduce-all: $(addprefix reproduce-,$(FIGURES))
+
+# make study-fig_6_2_gamma → the study's sweep (conf/study/fig_6_2_gamma.yaml: its grid of an
+# unreported setting on its own seeds), then its figure's report, whose Studies section shows it.
+study-%: setup
+	$(SWEEP) study=$*
+	$(PY) -m sbrl.report $$($(PY) -c 'from sbrl.report.studies import figure_of; print(figure_of("$*"))') --profile $(PROFILE)
 
 # Paper reports go to reports/ (a figure without paper runs keeps its committed report),
 # smoke reports (PROFILE=smoke) to outputs/smoke-reports/.

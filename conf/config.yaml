@@ -18,6 +18,7 @@ defaults:
   - practice: null   # chapter 6's practice stage (conf/practice/), at agent.practice of an fRVM-RL arm
   - arm: null
   - experiment: null
+  - study: null      # a study of an unreported setting (conf/study/): an experiment's sweep over it
   - reading: primary
   - override hydra/job_logging: sbrl
 

@@ -519,6 +519,9 @@ class Config:
     #: Set by :func:`apply_reading`: the keys the reading changed (None: not applied yet).
     #: Bookkeeping, not part of the job's identity (left out of its hash and params).
     reading_changed: Optional[List[str]] = None
+    #: A study's description (conf/study/<name>.yaml: its name, version, the parameter paths
+    #: it sweeps, the claims it informs); None for the experiments' own jobs.
+    study: Optional[Dict[str, Any]] = None
     #: Per-profile counts; ``scale`` is the selected profile's entry.
     scales: Dict[str, Any] = field(default_factory=dict)
     scale: Any = None
@@ -620,6 +623,24 @@ def validate(cfg: DictConfig) -> None:
             _check_env_kwargs(task_env)
         except ConfigValueError as err:
             raise ConfigValueError("agent.transfer_tasks", err.message) from None
+    _check_study(cfg.get("study"), cfg)
+
+
+def _check_study(study, cfg: DictConfig) -> None:
+    """A study (conf/study/<name>.yaml) names itself, the config paths it sweeps (each a key
+    of the composed config) and the claims it informs (each one of CATALOGUE.md's ids)."""
+    if not study:
+        return
+    _require(bool(study.get("name")), "study.name", "is missing")
+    parameters = list(study.get("parameters") or [])
+    _require(0 < len(parameters) <= 2, "study.parameters", f"must name one or two config paths (got {parameters})")
+    for path in parameters:
+        _require(OmegaConf.select(cfg, str(path), default=_MISSING) is not _MISSING, "study.parameters",
+                 f"{path!r} is not a key of the composed config")
+    _require(bool(list(study.get("claims") or [])), "study.claims", "must name the claims the study informs")
+
+
+_MISSING = object()
 
 
 def _check_env_kwargs(env_cfg) -> None:

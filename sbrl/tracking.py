@@ -62,6 +62,11 @@ TAG_HOST = "sbrl.host"
 TAG_PID = "sbrl.pid"
 TAG_SWEEP = "sbrl.sweep"  # the id of the sweep (python -m sbrl -m ...) that started the run
 TAG_JOB = "sbrl.job"  # the job's one-line label: figure, arm, seed and its other overrides
+TAG_STUDY = "sbrl.study"  # the study (conf/study/<name>.yaml) a run belongs to; its swept
+#: values are tagged ``sbrl.study.<parameter path>`` (TAG_STUDY_VALUE + path), its version
+#: ``sbrl.study_version``
+TAG_STUDY_VALUE = "sbrl.study."
+TAG_STUDY_VERSION = "sbrl.study_version"
 NOTE = "mlflow.note.content"  # the description the MLflow UI shows
 
 
@@ -221,6 +226,38 @@ def config_hash(cfg: DictConfig) -> str:
         if isinstance(node, dict) and key in node and node[key] is None:
             del node[key]
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+#: Overrides a run's name shows otherwise (arm, reading, study, seed) or leaves out.
+_NAME_KEYS = ("experiment", "arm", "seed", "profile", "force", "reading", "study")
+
+
+def run_name(cfg: DictConfig, overrides: Iterable[str] = ()) -> str:
+    """The run's name in the MLflow UI: ``<arm>[·<reading>][·<study>][·<overrides>]·seed<k>``,
+    e.g. ``rvm·tau_relative·seed0``, ``frvm·fig_6_2_gamma·fa.gamma=0.2·seed100``,
+    ``frvm·fa.gamma=3.0·seed1``: every run of a figure that differs in config has its own
+    name (the primary reading and the experiment's own settings are not named)."""
+    parts = [str(cfg.arm)]
+    reading = str(cfg.get("reading") or "primary")
+    if reading != "primary":
+        parts.append(reading)
+    study = cfg.get("study")
+    if study:
+        parts.append(str(study.get("name")))
+    parts += [o.lstrip("+~") for o in overrides if o.split("=", 1)[0].lstrip("+~") not in _NAME_KEYS]
+    return "·".join(parts + [f"seed{int(cfg.seed)}"])
+
+
+def study_tags(cfg: DictConfig) -> Dict[str, str]:
+    """A study run's tags: the study's name and version, and each swept parameter's value
+    (``sbrl.study.fa.gamma = 0.2``); {} for a run of no study."""
+    study = cfg.get("study")
+    if not study:
+        return {}
+    tags = {TAG_STUDY: str(study.get("name")), TAG_STUDY_VERSION: str(study.get("version", 1))}
+    for path in study.get("parameters") or []:
+        tags[TAG_STUDY_VALUE + str(path)] = str(OmegaConf.select(cfg, str(path)))
+    return tags
 
 
 def flatten(data: Mapping[str, Any], prefix: str = "") -> Dict[str, str]:
@@ -451,6 +488,7 @@ class JobRun:
             TAG_JOB: self.label,
             NOTE: f"{self.cfg.get('caption', '')}\n\narm: {self.arm}, seed: {self.seed}, "
                   f"profile: {self.cfg.profile}",
+            **study_tags(self.cfg),
         }
         if self.sweep:
             tags[TAG_SWEEP] = self.sweep
@@ -465,7 +503,7 @@ class JobRun:
         if self._previous_handlers:
             self._previous_unraisable, sys.unraisablehook = sys.unraisablehook, _quiet_lost_interrupts
         try:
-            run = with_retry(self.client.create_run, exp_id, tags=tags, run_name=f"{self.arm}-seed{self.seed}")
+            run = with_retry(self.client.create_run, exp_id, tags=tags, run_name=run_name(self.cfg, self.overrides))
         except BaseException:
             self._restore_handlers()
             raise

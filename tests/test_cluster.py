@@ -126,7 +126,7 @@ def test_submitit_sweep_logs_to_a_tracking_server_and_reports_from_it(tracking_s
     assert exp.tags.get(KIND_TAG) == KIND_ML
     assert exp.artifact_location.startswith("mlflow-artifacts:"), exp.artifact_location  # the server's choice
     runs = job_runs(url, "fig-3.1")
-    assert sorted(r.info.run_name for r in runs) == ["borvm-seed0", "morvm-seed0", "orvm-seed0"]
+    assert sorted(r.info.run_name for r in runs) == ["borvm·seed0", "morvm·seed0", "orvm·seed0"]
     assert [r.info.status for r in runs] == ["FINISHED"] * 3, [(r.info.run_name, r.info.status) for r in runs]
     assert len({r.data.tags["sbrl.pid"] for r in runs}) == 3  # one process per job
     for run in runs:

@@ -214,7 +214,7 @@ def test_mlflow_server_shows_the_experiment_and_runs(filled_store, tmp_path):
         assert len(runs) == 2 * len(arms_of("fig_3_1")) * len(app.readings_of("fig_3_1")[:2])  # seeds × arms × readings
         assert all(run["info"]["status"] == "FINISHED" for run in runs)
         names = {run["info"]["run_name"] for run in runs}
-        assert "borvm-seed0" in names
+        assert "borvm·seed0" in names
 
 
 def test_the_runs_commit_is_dirty_for_code_changes_not_for_rendered_reports(tmp_path, monkeypatch):

@@ -117,9 +117,15 @@ def test_smoke_into_paper_reports_is_refused(smoke_store, dirs, tmp_path, monkey
 
 def add_paper_copies(uri: str, figure: str) -> int:
     """Copy every smoke job run of ``figure`` as a FINISHED paper run (tags, params, metric
-    histories; no artifacts). Returns the number of runs copied."""
+    histories; no artifacts), its config hash that of the paper config of its arm, reading
+    and seed (so that a report takes it for a run of that config). Returns the number of
+    runs copied."""
     from mlflow.entities import Metric, Param
     from mlflow.tracking import MlflowClient
+
+    from sbrl.report.selection import Expected
+
+    paper = Expected(report.experiment_of(figure), "paper")
 
     client = MlflowClient(tracking_uri=uri)
     exp = client.get_experiment_by_name(figure)
@@ -128,6 +134,8 @@ def add_paper_copies(uri: str, figure: str) -> int:
     for run in runs:
         tags = {k: v for k, v in run.data.tags.items() if k.startswith("sbrl.")}
         tags[tracking.TAG_PROFILE] = "paper"
+        tags[tracking.TAG_CONFIG_HASH] = tracking.config_hash(
+            paper.config(tags[tracking.TAG_ARM], tags[tracking.TAG_READING], int(tags[tracking.TAG_SEED])))
         copy = client.create_run(exp.experiment_id, tags=tags, run_name=run.info.run_name)
         metrics = [Metric(key, m.value, m.timestamp, m.step)
                    for key in run.data.metrics for m in client.get_metric_history(run.info.run_id, key)]

@@ -46,6 +46,7 @@ import pandas as pd
 from sbrl import REPO_ROOT
 from sbrl import tracking
 from sbrl.config import PRIMARY  # the reading each report argues for
+from sbrl.report.selection import Expected, LeftOut, select
 from sbrl.report.verdicts import Evidence, Threshold, decide, thresholds  # noqa: F401  (Evidence: re-exported)
 
 log = logging.getLogger(__name__)
@@ -119,7 +120,8 @@ class Rendered:
 # --------------------------------------------------------------------------------------
 @dataclass
 class Runs:
-    """The FINISHED job runs of one figure and profile, one row per (arm, seed, reading).
+    """The FINISHED job runs of one figure and profile that are runs of the configs its
+    experiment composes today, one row per (arm, seed, reading) (:func:`load_runs`).
 
     ``frame`` has columns run_id, arm, seed, profile, reading, start_time plus ``params.*`` and the
     last value of every metric (``metrics.*``), as ``mlflow.search_runs`` gives them. If a
@@ -130,6 +132,12 @@ class Runs:
     profile: str
     frame: pd.DataFrame
     _client: object = field(repr=False, default=None)
+    #: The FINISHED job runs of the figure and profile not in ``frame`` (other settings,
+    #: configs no longer composed, study runs), counted (:mod:`sbrl.report.selection`).
+    left_out: "LeftOut" = field(default_factory=lambda: LeftOut())
+    #: The study runs of the figure and profile (all of them; :mod:`sbrl.report.studies`
+    #: selects each study's own configs).
+    studies: pd.DataFrame = field(default_factory=pd.DataFrame, repr=False)
 
     def __len__(self) -> int:
         return len(self.frame)
@@ -246,11 +254,15 @@ def _short_commit(commit: str) -> str:
 
 
 class NoRuns(LookupError):
-    """The figure has no FINISHED job runs of the profile in the store (nothing is rendered)."""
+    """The figure has no FINISHED job runs of the profile in the store (nothing is rendered);
+    ``left_out``: the runs it has of other configs, if any."""
 
-    def __init__(self, figure: str, profile: str, store: str, other_profiles: Dict[str, int]):
+    def __init__(self, figure: str, profile: str, store: str, other_profiles: Dict[str, int],
+                 left_out: Optional["LeftOut"] = None):
         self.figure, self.profile, self.store, self.other_profiles = figure, profile, store, other_profiles
-        super().__init__(f"{figure}: no FINISHED {profile} runs in {store}")
+        self.left_out = left_out
+        why = f" of today's configs ({left_out.text()})" if left_out else ""
+        super().__init__(f"{figure}: no FINISHED {profile} runs{why} in {store}")
 
 
 class IncompleteRuns(NoRuns):
@@ -271,7 +283,13 @@ class OutDirRefused(ValueError):
 
 def load_runs(figure: str, profile: str = "paper") -> Runs:
     """The figure's FINISHED job runs of ``profile`` (``paper`` or ``smoke``; never the one
-    for the other). Raises :class:`NoRuns` (a LookupError) if there are none."""
+    for the other) that are runs of the configs its experiment composes today: for each
+    (arm, reading, seed) in the store, the run whose config hash is that of today's config
+    (:mod:`sbrl.report.selection`); the others are counted in :attr:`Runs.left_out`, study
+    runs kept apart in :attr:`Runs.studies`. Raises :class:`NoRuns` (a LookupError) if no
+    run is left."""
+    import importlib
+
     import mlflow
 
     if profile not in PROFILES:
@@ -306,10 +324,20 @@ def load_runs(figure: str, profile: str = "paper") -> Runs:
     frame = frame[frame["profile"] == profile]
     if frame.empty:
         raise NoRuns(figure, profile, store, {str(k): int(v) for k, v in counts.items()})
-    frame = (frame.sort_values("start_time")
-             .drop_duplicates(subset=["arm", "seed", "reading"], keep="last")
-             .sort_values(["arm", "seed"]).reset_index(drop=True))
-    return Runs(figure=figure, profile=profile, frame=frame, _client=client)
+    # exactly the runs of the configs the figure's experiment composes today (selection.py)
+    study_column = f"tags.{tracking.TAG_STUDY}"
+    in_study = frame[study_column].notna() & (frame[study_column] != "") if study_column in frame else False
+    studies = frame[in_study].reset_index(drop=True) if study_column in frame else frame.iloc[0:0]
+    left_out = LeftOut(study=len(studies))
+    experiment, spec = _experiment_specs()[figure] if figure in _experiment_specs() else (None, {})
+    if experiment is None:
+        raise NoRuns(figure, profile, store, {})
+    module = importlib.import_module(str(spec["module"]))
+    expected = Expected(experiment, profile, arm_option=getattr(module, "arm_option", None))
+    kept = select(frame[~in_study] if study_column in frame else frame, expected, left_out)
+    if kept.empty:
+        raise NoRuns(figure, profile, store, {}, left_out)
+    return Runs(figure=figure, profile=profile, frame=kept, _client=client, left_out=left_out, studies=studies)
 
 
 # --------------------------------------------------------------------------------------
@@ -569,12 +597,25 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
             extra.append(claims_frame(more.claims, profile, len(runs_all), reading).assign(extra_seeds=True))
     if not parts or parts[0].reading != PRIMARY:
         raise NoRuns(figure, f"{profile} primary-reading", tracking.tracking_uri(), {})
+    if every.left_out:
+        log.info("%s: %s", figure, every.left_out.text())
+    from sbrl.report.studies import SENSITIVITY_COLUMNS, render_study, studies_of
+
+    limits = thresholds()
+    studies = [render_study(study, every, module, limits) for study in studies_of(experiment)]
 
     files = report_files(parts[0].rendered)  # checked before anything is written
     target = Path(out_dir) / figure
     target.mkdir(parents=True, exist_ok=True)
-    for old in target.glob("figure-*.png"):  # a reading rendered before and not now
-        old.unlink()
+    for old in [*target.glob("figure-*.png"), *target.glob("study-*.png"), *target.glob("sensitivity.csv")]:
+        old.unlink()  # a reading or study rendered before and not now
+    for study in studies:
+        if study.figure is not None:
+            study.figure.savefig(target / f"study-{study.study.name}.png", dpi=120, bbox_inches="tight")
+            plt.close(study.figure)
+    rows = [st.rows[SENSITIVITY_COLUMNS] for st in studies if not st.rows.empty]
+    if rows:
+        pd.concat(rows, ignore_index=True).to_csv(target / "sensitivity.csv", index=False)
     for part in parts:
         name = "figure.png" if part.reading == PRIMARY else f"figure-{part.reading}.png"
         part.rendered.figure.savefig(target / name, dpi=120, bbox_inches="tight")
@@ -584,10 +625,11 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     pd.concat([p.rendered.data.assign(reading=p.reading) for p in parts]).to_csv(target / "data.csv", index=False)
     claims = pd.concat([p.claims for p in parts] + extra, ignore_index=True)
     claims.to_csv(target / "claims.csv", index=False)
-    (target / "README.md").write_text(_figure_readme(figure, module, parts, claims, target, incomplete))
+    (target / "README.md").write_text(_figure_readme(figure, module, parts, claims, target, incomplete,
+                                                     every.left_out, studies))
     write_index(out_dir, scale=runs.profile)
     if log_to_mlflow:
-        _log_report_run(figure, target, every, extra=tuple(files))
+        _log_report_run(figure, target, every)
     log.info("rendered %s (%s, %d runs, readings %s) to %s", figure, every.profile, len(every),
              ", ".join(p.reading for p in parts), target)
     return target
@@ -709,8 +751,10 @@ def _claim_notes(claims: pd.DataFrame) -> List[str]:
 
 
 def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.DataFrame, target: Path,
-                   incomplete: Sequence[Tuple[str, Dict[str, str]]] = ()) -> str:
+                   incomplete: Sequence[Tuple[str, Dict[str, str]]] = (), left_out: Optional[LeftOut] = None,
+                   studies: Sequence = ()) -> str:
     from sbrl.app import reading_text
+    from sbrl.report.studies import studies_markdown
 
     primary = parts[0]
     runs, rendered = primary.runs, primary.rendered
@@ -726,6 +770,9 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
                   "not the dissertation (the paper-scale reports are in reports/).")
     others = parts[1:]
     lines = [f"# {figure} — {caption}", "", "![figure](figure.png)", "", scale, ""]
+    if left_out:
+        lines += [f"Runs of this figure in the store that are not of today's configs, {left_out.text()} (a report "
+                  "renders exactly the runs of the configs its experiment composes).", ""]
     for reading, short in incomplete:
         if reading == PRIMARY:  # rendered with allow_incomplete
             lines += [f"**Incomplete**: the primary reading lacks runs of the text's count (runs per arm: "
@@ -777,6 +824,7 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
                   "reading=... seed=range(a,b)` adds them). The verdicts above stay those of the text's seeds.", ""]
         for reading, rows in extra.groupby("reading", sort=False):
             lines += [f"Reading `{reading}`, {int(rows.runs.iloc[0])} runs:", ""] + _claims_table(rows) + [""]
+    lines += studies_markdown(studies)
     if rendered.paper_notes is not None and runs.profile == "paper":
         lines += ["", "## Notes on the paper runs", "", _paper_notes_origin(rendered.paper_notes, runs), "",
                   rendered.paper_notes.text.strip()]
@@ -864,7 +912,9 @@ def _figure_sort_key(name: str):
     return (0, [int(p) for p in parts], kind)
 
 
-def _log_report_run(figure: str, target: Path, runs: Runs, extra: Sequence[str] = ()) -> None:
+def _log_report_run(figure: str, target: Path, runs: Runs) -> None:
+    """The report as an MLflow run (``sbrl.kind=report``) with every file the report wrote:
+    its figures (the readings' and the studies' too), tables and README."""
     client = tracking.client()
     exp_id = tracking.ensure_experiment(client, figure)
     run = tracking.with_retry(
@@ -875,8 +925,8 @@ def _log_report_run(figure: str, target: Path, runs: Runs, extra: Sequence[str] 
     )
     status = "FAILED"
     try:
-        for name in (*REPORT_FILES, *extra):
-            tracking.with_retry(client.log_artifact, run.info.run_id, str(target / name))
+        for path in sorted(p for p in target.iterdir() if p.is_file()):
+            tracking.with_retry(client.log_artifact, run.info.run_id, str(path))
         status = "FINISHED"
     finally:
         tracking.with_retry(client.set_terminated, run.info.run_id, status=status)

@@ -1,0 +1,341 @@
+"""Studies: named, versioned sweeps of one experiment over settings the text does not fix.
+
+A study is a file ``conf/study/<name>.yaml`` (a Hydra config group, ``python -m sbrl -m
+study=<name>``, ``make study-<name>``). It overrides ``/experiment`` with the experiment it
+studies and holds
+
+- ``study``: ``name`` (the file's), ``version``, ``parameters`` (the one or two config paths
+  it sweeps), ``claims`` (the claim ids it informs), and optionally ``diagnostic``
+  (``{metric: final_n_rv, arm: rvm, text: 11.5}``: a final metric reported beside the
+  dissertation's value, e.g. the number of RVs);
+- ``hydra.sweeper.params``: its arms, its own seeds (pilot seeds, 100 and up: never a verdict
+  row), ``reading``, and each parameter's values: the grid.
+
+Its runs carry the tags ``sbrl.study`` (the name), ``sbrl.study_version`` and
+``sbrl.study.<path>`` (each swept value). A figure's report renders them only in its
+"Studies" section: for each value of the grid, the runs of exactly that config
+(:mod:`sbrl.report.selection`, with ``study=<name>`` and the value as extra overrides) go
+through the figure's own ``report()``, so each informed claim's statistic and 95% interval
+are computed as for the verdict, by the same code and bootstrap. The rows are written to
+``sensitivity.csv`` and drawn in ``study-<name>.png``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import pandas as pd
+
+from sbrl import REPO_ROOT, tracking
+
+STUDY_DIR = REPO_ROOT / "conf" / "study"
+SENSITIVITY_COLUMNS = ["study", "parameter", "value", "claim_id", "statistic", "ci_low", "ci_high", "n_rv",
+                       "text_n_rv", "seeds"]
+#: Keys of a study's sweep that are not its parameters.
+_SWEEP_KEYS = ("arm", "seed", "reading")
+
+
+@dataclass(frozen=True)
+class Study:
+    """One conf/study/<name>.yaml, read as data."""
+
+    name: str
+    version: int
+    experiment: str
+    parameters: Tuple[str, ...]
+    grid: Dict[str, Tuple[str, ...]]  # parameter path → its values as override texts
+    seeds: Tuple[int, ...]
+    arms: Tuple[str, ...]
+    claims: Tuple[str, ...]
+    description: str
+    diagnostic: Optional[dict] = None
+
+    @property
+    def parameter(self) -> str:
+        return " × ".join(self.parameters)
+
+
+def _comment(path: Path) -> str:
+    lines = []
+    for line in path.read_text().splitlines():
+        if not line.startswith("#"):
+            break
+        text = line.lstrip("#").strip()
+        if not text.startswith("@package"):
+            lines.append(text)
+    return " ".join(lines)
+
+
+def _values(text) -> Tuple[str, ...]:
+    """A sweep's comma list (``0.1,0.3,1``) or ``range(a,b)`` as override texts."""
+    from sbrl.app import _expand
+
+    return tuple(job[0].split("=", 1)[1] for job in _expand([f"x={text}"]))
+
+
+def load_study(path: Path) -> Study:
+    import yaml
+
+    data = yaml.safe_load(path.read_text()) or {}
+    experiment = None
+    for entry in data.get("defaults") or []:
+        if isinstance(entry, dict):
+            for key, value in entry.items():
+                if key.split()[-1].strip("/") == "experiment":
+                    experiment = str(value)
+    study = data.get("study") or {}
+    params = ((data.get("hydra") or {}).get("sweeper") or {}).get("params") or {}
+    parameters = tuple(str(p) for p in study.get("parameters") or [])
+    missing = [p for p in parameters if p not in params]
+    if experiment is None or missing or study.get("name") != path.stem:
+        raise ValueError(f"{path.name}: a study overrides /experiment, is named as its file and sweeps each of its "
+                         f"parameters in hydra.sweeper.params (missing: {missing or 'none'})")
+    return Study(name=path.stem, version=int(study.get("version", 1)), experiment=experiment, parameters=parameters,
+                 grid={p: _values(params[p]) for p in parameters},
+                 seeds=tuple(int(s) for s in _values(params.get("seed", "0"))),
+                 arms=tuple(a.rsplit("/", 1)[-1] for a in _values(params.get("arm", ""))) if params.get("arm") else (),
+                 claims=tuple(study.get("claims") or ()), description=_comment(path),
+                 diagnostic=dict(study["diagnostic"]) if study.get("diagnostic") else None)
+
+
+def studies_of(experiment: str) -> List[Study]:
+    """The studies of an experiment, by name."""
+    return [s for s in (load_study(p) for p in sorted(STUDY_DIR.glob("*.yaml"))) if s.experiment == experiment]
+
+
+def study_names() -> List[str]:
+    return [p.stem for p in sorted(STUDY_DIR.glob("*.yaml"))]
+
+
+def figure_of(name: str) -> str:
+    """The figure id a study's runs are logged under (``make study-<name>`` renders it)."""
+    from sbrl.report import _experiment_specs
+
+    study = load_study(STUDY_DIR / f"{name}.yaml")
+    return next(fig for fig, (exp, _) in _experiment_specs().items() if exp == study.experiment)
+
+
+# --------------------------------------------------------------------------------------
+# Rendering
+# --------------------------------------------------------------------------------------
+def _number(text: str) -> Optional[float]:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return None
+
+
+def _same_value(a: str, b: str) -> bool:
+    x, y = _number(a), _number(b)
+    return (x == y) if x is not None and y is not None else str(a) == str(b)
+
+
+def _seeds_text(seeds: Sequence[int]) -> str:
+    seeds = sorted(set(int(s) for s in seeds))
+    if not seeds:
+        return ""
+    if seeds == list(range(seeds[0], seeds[-1] + 1)) and len(seeds) > 2:
+        return f"{seeds[0]}-{seeds[-1]}"
+    return " ".join(str(s) for s in seeds)
+
+
+@dataclass
+class StudyRender:
+    study: Study
+    rows: pd.DataFrame  # SENSITIVITY_COLUMNS plus verdict, threshold
+    left_out: "object"  # selection.LeftOut of the study's runs
+    figure: "object"  # a matplotlib Figure, or None without rows
+    published: Dict[str, str]  # parameter → its value in the experiment's own config
+
+
+def render_study(study: Study, runs, module, limits) -> StudyRender:
+    """Select the study's runs value by value, run the figure's ``report()`` on each, and
+    collect each informed claim's statistic, interval and verdict and the diagnostic."""
+    from sbrl.report import claim_row
+    from sbrl.report.selection import Expected, LeftOut, select
+
+    left_out = LeftOut()
+    frame = runs.studies
+    mine = frame[frame[f"tags.{tracking.TAG_STUDY}"] == study.name] if len(frame) else frame
+    value_columns = [f"tags.{tracking.TAG_STUDY_VALUE}{p}" for p in study.parameters]
+    arm_option = getattr(module, "arm_option", None)
+    rows, in_grid = [], np.zeros(len(mine), dtype=bool)
+    for combo in _product([study.grid[p] for p in study.parameters]):
+        match = np.array(mine["seed"].isin(study.seeds), dtype=bool)
+        for column, value in zip(value_columns, combo):
+            match &= (mine[column].map(lambda v, value=value: _same_value(v, value)).to_numpy()
+                      if column in mine else False)
+        in_grid |= match
+        if not match.any():
+            continue
+        extra = [f"study={study.name}"] + [f"{p}={v}" for p, v in zip(study.parameters, combo)]
+        chosen = select(mine[match], Expected(study.experiment, runs.profile, extra, arm_option), left_out)
+        if chosen.empty:
+            continue
+        sub = dataclasses.replace(runs, frame=chosen)
+        rendered = module.report(sub)
+        _close(rendered.figure)
+        n_rv, text_n_rv = _diagnostic(study, sub)
+        for claim in rendered.claims:
+            if claim.claim_id not in study.claims:
+                continue
+            row = claim_row(claim, limits)
+            rows.append({"study": study.name, "parameter": study.parameter, "value": " × ".join(combo),
+                         "claim_id": claim.claim_id, "statistic": row["value"], "ci_low": row["ci_low"],
+                         "ci_high": row["ci_high"], "n_rv": n_rv, "text_n_rv": text_n_rv,
+                         "seeds": _seeds_text(chosen["seed"]), "verdict": row["verdict"],
+                         "threshold": row["threshold"], "what": row["statistic"]})
+    if (~in_grid).any():  # runs of values or seeds no longer in the study's grid
+        left_out.other_settings["values or seeds outside the study's grid"] += int((~in_grid).sum())
+    published = _published(study, runs.profile)
+    data = pd.DataFrame(rows, columns=SENSITIVITY_COLUMNS + ["verdict", "threshold", "what"])
+    return StudyRender(study, data, left_out, _plot(study, data, published, limits) if rows else None, published)
+
+
+def _product(grids):
+    import itertools
+
+    return list(itertools.product(*grids))
+
+
+def _close(fig) -> None:
+    import matplotlib.pyplot as plt
+
+    if fig is not None:
+        plt.close(fig)
+
+
+def _diagnostic(study: Study, runs) -> Tuple[float, float]:
+    """(mean of the diagnostic metric over the diagnostic arm's runs, the text's value); NaN
+    where the study names none."""
+    diag = study.diagnostic or {}
+    metric = diag.get("metric")
+    if not metric or f"metrics.{metric}" not in runs.frame:
+        return np.nan, float(diag.get("text", np.nan)) if diag else np.nan
+    frame = runs.frame if not diag.get("arm") else runs.of_arm(str(diag["arm"]))
+    values = frame[f"metrics.{metric}"].dropna()
+    return (float(values.mean()) if len(values) else np.nan), float(diag.get("text", np.nan))
+
+
+def _published(study: Study, profile: str) -> Dict[str, str]:
+    """Each parameter's value in the experiment's own config (the published setting, or ours
+    where the text gives none), for its first arm."""
+    from omegaconf import OmegaConf
+
+    from sbrl.app import ConfigError, compose_job
+
+    arm = study.arms[0] if study.arms else None
+    try:
+        cfg = compose_job([f"experiment={study.experiment}", f"profile={profile}"]
+                          + ([f"arm={study.experiment}/{arm}"] if arm else []))
+    except ConfigError:
+        return {}
+    return {p: str(OmegaConf.select(cfg, p)) for p in study.parameters}
+
+
+def _plot(study: Study, data: pd.DataFrame, published: Dict[str, str], limits):
+    """One panel per informed claim (its statistic and 95% interval at each value, the
+    threshold as a line, the experiment's own value marked) and one for the diagnostic."""
+    import matplotlib.pyplot as plt
+
+    claims = [c for c in study.claims if c in set(data["claim_id"])]
+    has_diag = data["n_rv"].notna().any()
+    n = len(claims) + bool(has_diag)
+    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 3.6), squeeze=False)
+    values = list(dict.fromkeys(data["value"]))
+    numeric = len(study.parameters) == 1 and all(_number(v) is not None for v in values)
+    xs = [float(v) for v in values] if numeric else list(range(len(values)))
+    log_x = numeric and min(xs) > 0 and max(xs) / min(xs) >= 10
+    where = dict(zip(values, xs))
+    for ax, claim_id in zip(axes[0], claims):
+        rows = data[data["claim_id"] == claim_id]
+        x = [where[v] for v in rows["value"]]
+        y = rows["statistic"].to_numpy(float)
+        err = np.vstack([y - rows["ci_low"].to_numpy(float), rows["ci_high"].to_numpy(float) - y])
+        colours = [{"holds": "tab:green", "fails": "tab:red"}.get(v, "tab:orange") for v in rows["verdict"]]
+        ax.errorbar(x, y, yerr=np.nan_to_num(err), fmt="none", ecolor="0.4", capsize=3)
+        ax.scatter(x, y, c=colours, zorder=3)
+        if claim_id in limits:
+            ax.axhline(limits[claim_id].value, color="k", linestyle=":", linewidth=1,
+                       label=f"threshold {limits[claim_id]}")
+        _mark_published(ax, study, published, where, numeric)
+        ax.set_title(claim_id, fontsize=10)
+        ax.set_ylabel(textwrap.fill(rows["what"].iloc[0], 45), fontsize=7)
+        _x_axis(ax, study, values, xs, numeric, log_x)
+        ax.legend(fontsize=7)
+    if has_diag:
+        ax = axes[0][-1]
+        rows = data.drop_duplicates("value")
+        ax.plot([where[v] for v in rows["value"]], rows["n_rv"], "o-", color="tab:blue", label="ours (mean)")
+        text = rows["text_n_rv"].dropna()
+        if len(text):
+            ax.axhline(float(text.iloc[0]), color="tab:purple", linestyle="--", label="dissertation")
+        _mark_published(ax, study, published, where, numeric)
+        metric = (study.diagnostic or {}).get("metric", "")
+        arm = (study.diagnostic or {}).get("arm")
+        ax.set_ylabel(f"{metric}, mean over runs" + (f" of {arm}" if arm else ""), fontsize=8)
+        ax.set_title("diagnostic", fontsize=10)
+        _x_axis(ax, study, values, xs, numeric, log_x)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"study {study.name} (v{study.version}): {study.parameter}", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _mark_published(ax, study, published, where, numeric) -> None:
+    value = published.get(study.parameters[0]) if len(study.parameters) == 1 else None
+    if value is None:
+        return
+    x = float(value) if numeric and _number(value) is not None else where.get(value)
+    if x is not None:
+        ax.axvline(x, color="0.6", linestyle="--", linewidth=1, label=f"experiment's own ({value})")
+
+
+def _x_axis(ax, study, values, xs, numeric, log_x) -> None:
+    """Ticks at the grid's values, labelled as the study writes them."""
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_xticks(xs, values, rotation=0 if numeric else 30, fontsize=7)
+    ax.minorticks_off()
+    ax.set_xlabel(study.parameter)
+
+
+def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
+    """The report's "Studies" section."""
+    from sbrl.report import _cell, _num
+
+    if not renders:
+        return []
+    lines = ["", "## Studies", "",
+             "Sweeps over settings the text does not fix, on their own seeds (conf/study/); their runs never "
+             "enter a verdict above. Each value's claims are computed by this figure's own report code on that "
+             "value's runs. Data: [sensitivity.csv](sensitivity.csv).", ""]
+    for r in renders:
+        s = r.study
+        grid = "; ".join(f"`{p}` ∈ {{{', '.join(s.grid[p])}}}" for p in s.parameters)
+        own = ", ".join(f"`{p}` = {v}" for p, v in r.published.items())
+        lines += [f"### Study `{s.name}` (version {s.version})", "", s.description, "",
+                  f"Grid: {grid}; seeds {_seeds_text(s.seeds)}; arms {', '.join(s.arms) or 'the experiment’s'}. "
+                  f"The experiment's own setting: {own or 'not composed'}. Run: `make study-{s.name}`.", ""]
+        if r.left_out:
+            lines += [f"Runs of this study {r.left_out.text()}.", ""]
+        if r.rows.empty:
+            lines += ["No FINISHED runs of this study's configs yet.", ""]
+            continue
+        lines += [f"![{s.name}](study-{s.name}.png)", "",
+                  "| value | claim | statistic [95% CI] vs threshold | verdict at this value | final RVs (ours / text) | seeds |",
+                  "|---|---|---|---|---|---|"]
+        for row in r.rows.itertuples(index=False):
+            stat = "" if pd.isna(row.statistic) else f"{_num(row.statistic)} [{_num(row.ci_low)}, {_num(row.ci_high)}] vs {row.threshold}"
+            rv = "" if pd.isna(row.n_rv) else _num(row.n_rv)
+            if not pd.isna(row.text_n_rv):
+                rv += f" / {_num(row.text_n_rv)}"
+            lines.append(f"| {_cell(row.value)} | {row.claim_id} | {_cell(stat)} | {row.verdict} | {rv} | {row.seeds} |")
+        lines.append("")
+    return lines
+

@@ -1,0 +1,138 @@
+"""A report renders exactly the runs of its configs (sbrl/report/selection.py); studies
+(conf/study/, sbrl/report/studies.py); run names that say what a run is."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import pandas as pd
+import pytest
+
+from conftest import store_uri
+from sbrl import app, report, tracking
+from sbrl.report.studies import SENSITIVITY_COLUMNS, load_study, study_names
+from test_harness import run_smoke
+
+FIGURE, EXPERIMENT = "fig-6.2", "fig_6_2"
+STUDY = "fig_6_2_gamma"
+
+
+def run_with(overrides):
+    """One smoke job with ``overrides`` (as on the command line), in this process."""
+    overrides = [*overrides, "profile=smoke"]
+    return app.run_job(app.compose_job(overrides), overrides)
+
+
+@pytest.fixture
+def store(tmp_path, monkeypatch):
+    """fig-6.2's smoke sweep (both arms, seeds 0 and 1) in a fresh store."""
+    uri = store_uri(tmp_path / "store")
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+    for arm in ("frvm", "rvm"):
+        for seed in (0, 1):
+            run_smoke(EXPERIMENT, f"{EXPERIMENT}/{arm}", seed)
+    return uri
+
+
+def claims_of(target):
+    frame = pd.read_csv(target / "claims.csv")
+    return frame[["claim_id", "reading", "value", "ci_low", "ci_high", "verdict", "runs"]]
+
+
+def test_runs_of_other_settings_are_left_out_and_counted(store, tmp_path, caplog):
+    """The scenario of a user's override run: its runs never reach a claim, the figure or
+    data.csv, and the report (and the terminal) count them in one line."""
+    before = report.render(FIGURE, profile="smoke", out_dir=tmp_path / "before", log_to_mlflow=False)
+    for seed in (0, 1):
+        run_with([f"experiment={EXPERIMENT}", f"arm={EXPERIMENT}/frvm", f"seed={seed}", "fa.gamma=3.0"])
+    # a run of an arm that no longer exists (its config file since removed)
+    client = tracking.client()
+    exp = client.get_experiment_by_name(FIGURE)
+    gone = client.create_run(exp.experiment_id, tags={
+        tracking.TAG_KIND: "job", tracking.TAG_ARM: "retired", tracking.TAG_SEED: "0",
+        tracking.TAG_PROFILE: "smoke", tracking.TAG_READING: "primary", tracking.TAG_CONFIG_HASH: "0" * 16})
+    client.set_terminated(gone.info.run_id, "FINISHED")
+
+    runs = report.load_runs(FIGURE, "smoke")
+    assert len(runs) == 4 and set(runs.frame["arm"]) == {"frvm", "rvm"}
+    assert runs.left_out.other_settings == Counter({"fa.gamma=3.0": 2}) and runs.left_out.gone == 1
+    line = "left out: 2 runs with other settings (fa.gamma=3.0); 1 run of configs no longer composed"
+    assert runs.left_out.text() == line
+
+    with caplog.at_level("INFO", logger="sbrl.report"):
+        after = report.render(FIGURE, profile="smoke", out_dir=tmp_path / "after", log_to_mlflow=False)
+    assert any(line in r.getMessage() for r in caplog.records)
+    pd.testing.assert_frame_equal(claims_of(after), claims_of(before))
+    pd.testing.assert_frame_equal(pd.read_csv(after / "data.csv"), pd.read_csv(before / "data.csv"))
+    assert line in (after / "README.md").read_text()
+    assert "left out" not in (before / "README.md").read_text()
+
+
+def test_a_forced_rerun_of_the_same_config_is_the_one_rendered(store, tmp_path):
+    newer = run_with([f"experiment={EXPERIMENT}", f"arm={EXPERIMENT}/rvm", "seed=1", "force=true"])
+    runs = report.load_runs(FIGURE, "smoke")
+    assert newer in set(runs.frame["run_id"]) and len(runs) == 4 and not runs.left_out
+
+
+def test_a_study_renders_its_section_and_sensitivity_csv_and_no_verdict(store, tmp_path):
+    """A two-value smoke study of fig-6.2 (seeds 100 and 101): its Studies section and
+    sensitivity.csv, with the same statistic as the verdict at each value, and verdict rows
+    that are those of the runs without the study."""
+    before = report.render(FIGURE, profile="smoke", out_dir=tmp_path / "before", log_to_mlflow=False)
+    values = ("0.02", "0.2")
+    for value in values:
+        for arm in ("frvm", "rvm"):
+            for seed in (100, 101):
+                run_id = run_with([f"study={STUDY}", f"arm={EXPERIMENT}/{arm}", f"seed={seed}", f"fa.gamma={value}"])
+                tags = tracking.client().get_run(run_id).data.tags
+                assert tags[tracking.TAG_STUDY] == STUDY and tags["sbrl.study.fa.gamma"] == value
+    after = report.render(FIGURE, profile="smoke", out_dir=tmp_path / "after", log_to_mlflow=False)
+    pd.testing.assert_frame_equal(claims_of(after), claims_of(before))
+    sensitivity = pd.read_csv(after / "sensitivity.csv", dtype={"value": str})
+    assert list(sensitivity.columns) == SENSITIVITY_COLUMNS
+    assert list(sensitivity["value"]) == list(values) and set(sensitivity["claim_id"]) == {"C-6.2-fixed-fit"}
+    assert sensitivity["seeds"].eq("100 101").all() and sensitivity["text_n_rv"].isna().all()
+    assert (sensitivity["ci_low"] <= sensitivity["statistic"]).all()
+    assert (sensitivity["statistic"] <= sensitivity["ci_high"]).all()
+    # each value's statistic is the verdict's statistic on that value's runs
+    study_runs = report.load_runs(FIGURE, "smoke").studies
+    for value, row in zip(values, sensitivity.itertuples()):
+        mine = study_runs[study_runs["tags.sbrl.study.fa.gamma"] == value]
+        rms = mine.groupby("arm")["metrics.final_rms"].mean()
+        assert row.statistic == pytest.approx(rms["frvm"] / rms["rvm"], rel=1e-12)
+        assert row.n_rv == pytest.approx(mine[mine.arm == "rvm"]["metrics.final_n_rv"].mean())
+    readme = (after / "README.md").read_text()
+    assert f"## Studies" in readme and f"### Study `{STUDY}` (version 1)" in readme
+    assert (after / f"study-{STUDY}.png").stat().st_size > 0
+    assert "8 runs of studies (rendered under Studies only)" in readme
+
+
+def test_every_committed_study_composes_and_names_its_grid():
+    for name in study_names():
+        study = load_study(app.CONF_DIR / "study" / f"{name}.yaml")
+        assert study.claims and study.parameters and all(len(study.grid[p]) >= 2 for p in study.parameters)
+        assert min(study.seeds) >= 100, f"{name}: a study's seeds are pilot seeds (100 and up), never a verdict's"
+        assert app.preflight(["-m", f"study={name}", "profile=smoke"]) > 0
+
+
+def test_run_names_say_what_the_run_is():
+    cfg = app.compose_job(["experiment=fig_4_3", "arm=fig_4_3/rvm", "reading=tau_relative", "seed=3"])
+    assert tracking.run_name(cfg) == "rvm·tau_relative·seed3"
+    cfg = app.compose_job(["experiment=fig_6_2", "arm=fig_6_2/frvm", "seed=1", "fa.gamma=3.0"])
+    assert tracking.run_name(cfg, ["experiment=fig_6_2", "arm=fig_6_2/frvm", "seed=1", "fa.gamma=3.0"]) == \
+        "frvm·fa.gamma=3.0·seed1"
+    cfg = app.compose_job([f"study={STUDY}", "arm=fig_6_2/rvm", "seed=100", "fa.gamma=0.2"])
+    assert tracking.run_name(cfg, ["fa.gamma=0.2", "seed=100"]) == f"rvm·{STUDY}·fa.gamma=0.2·seed100"
+
+
+def test_fig_4_3_runs_table_has_no_two_rows_of_one_name(tmp_path, monkeypatch):
+    """Every reading of fig-4.3's sweep for one seed (smoke): the MLflow runs table's names
+    are distinct (they were four identical ``rvm-seed0`` rows)."""
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", store_uri(tmp_path))
+    for reading in app.readings_of("fig_4_3"):
+        for arm in ("rvm", "nn"):
+            run_smoke("fig_4_3", f"fig_4_3/{arm}", 0, f"reading={reading}")
+    runs = tracking.client().search_runs([tracking.client().get_experiment_by_name("fig-4.3").experiment_id],
+                                         filter_string="tags.`sbrl.kind` = 'job'")
+    names = [r.info.run_name for r in runs]
+    assert len(names) >= 5 and len(set(names)) == len(names), names
