@@ -2,7 +2,9 @@
 
 Such a figure trains nothing: its job loads the final target FA of the same (arm, seed,
 profile, reading) from the figure that trained it (``source`` in its config, e.g. ``fig-4.3``) and
-evaluates it — a greedy trajectory, Q on a grid — logging what its report plots.
+evaluates it — a greedy trajectory, Q on a grid — logging what its report plots. The source
+run is that of today's config (:func:`sbrl.report.selection.source_run`), never one of other
+settings or of a study.
 """
 
 from __future__ import annotations
@@ -12,16 +14,13 @@ from omegaconf import DictConfig
 
 from sbrl import tracking
 from sbrl.agents.common import StateActionInputs, make_env
+from sbrl.report.selection import source_run
 
 
 def trained_agent(cfg: DictConfig):
     """(model, inputs, q_values) of the source figure's run for this job's arm and seed;
     ``q_values(states)`` → (n, A). Raises LookupError if that run does not exist."""
-    source = tracking.find_job_run(str(cfg.source), str(cfg.arm), int(cfg.seed), str(cfg.profile), str(cfg.reading))
-    if source is None:
-        raise LookupError(f"{cfg.figure} analyses {cfg.source}'s trained agents, but {cfg.source} has no "
-                          f"FINISHED {cfg.profile} run of arm {cfg.arm!r}, seed {cfg.seed}: run "
-                          f"`make reproduce-{cfg.source}` first")
+    source = source_run(cfg)
     model = tracking.download_model(source.info.run_id, "target")
     env = make_env(cfg.env)
     inputs = StateActionInputs(env)

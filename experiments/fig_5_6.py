@@ -181,18 +181,6 @@ def _log_npz_compressed(run, name: str, **arrays) -> None:
         tracking.with_retry(run.client.log_artifact, run.run_id, str(path))
 
 
-def source_run(cfg):
-    """fig-5.5's FINISHED run of this job's arm, seed, profile and reading."""
-    from sbrl import tracking
-
-    source = tracking.find_job_run(str(cfg.source), str(cfg.arm), int(cfg.seed), str(cfg.profile), str(cfg.reading))
-    if source is None:
-        raise LookupError(f"{cfg.figure} analyses {cfg.source}'s trained agents, but {cfg.source} has no "
-                          f"FINISHED {cfg.profile} run of arm {cfg.arm!r}, seed {cfg.seed}: run "
-                          f"`make reproduce-{cfg.source}` first")
-    return source
-
-
 def stage_episodes(run_id: str) -> List[int]:
     """The episodes after which the source run logged its FA (``target_ep<e>.npz``), sorted."""
     from sbrl import tracking
@@ -208,8 +196,9 @@ def summary(model, cfg) -> Dict[str, Dict[str, np.ndarray]]:
 
 def run(cfg, run) -> None:
     from sbrl import tracking
+    from sbrl.report.selection import source_run
 
-    source = source_run(cfg)
+    source = source_run(cfg)  # fig-5.5's run of today's config of this arm, seed and reading
     source_id = source.info.run_id
     run.set_tag("sbrl.source_run", source_id)
     final = tracking.download_model(source_id, "target")

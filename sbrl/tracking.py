@@ -625,8 +625,10 @@ class JobRun:
 # --------------------------------------------------------------------------------------
 # Reading what other jobs logged (figures that analyse another figure's trained agents)
 # --------------------------------------------------------------------------------------
-def find_job_run(figure: str, arm: str, seed: int, profile: str, reading: str = "primary"):
-    """The latest FINISHED job run of (figure, arm, seed, profile) under ``reading``, or None."""
+def find_job_run(figure: str, arm: str, seed: int, profile: str, reading: str = "primary",
+                 config_hash: Optional[str] = None):
+    """The latest FINISHED job run of (figure, arm, seed, profile) under ``reading`` (and of
+    the config with ``config_hash``, if given), or None."""
     mlflow_client = client()
     exp = with_retry(mlflow_client.get_experiment_by_name, figure)
     if exp is None:
@@ -635,7 +637,8 @@ def find_job_run(figure: str, arm: str, seed: int, profile: str, reading: str = 
         mlflow_client.search_runs, [exp.experiment_id],
         filter_string=(f"attributes.status = 'FINISHED' and tags.`{TAG_KIND}` = 'job' and "
                        f"tags.`{TAG_ARM}` = '{arm}' and tags.`{TAG_SEED}` = '{seed}' and "
-                       f"tags.`{TAG_PROFILE}` = '{profile}' and tags.`{TAG_READING}` = '{reading}'"),
+                       f"tags.`{TAG_PROFILE}` = '{profile}' and tags.`{TAG_READING}` = '{reading}'"
+                       + (f" and tags.`{TAG_CONFIG_HASH}` = '{config_hash}'" if config_hash else "")),
         order_by=["attributes.start_time DESC"], max_results=1)
     return runs[0] if runs else None
 

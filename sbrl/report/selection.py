@@ -151,3 +151,22 @@ def select(frame: pd.DataFrame, expected: Expected, left_out: LeftOut) -> pd.Dat
     kept = frame[pd.Series(keep, index=frame.index, dtype=bool)] if len(frame) else frame
     return (kept.sort_values("start_time").drop_duplicates(subset=["arm", "seed", "reading"], keep="last")
             .sort_values(["arm", "seed"]).reset_index(drop=True))
+
+
+def source_run(cfg):
+    """The run a figure that analyses another's trained agents reads (fig-4.4 reads
+    fig-4.3's, fig-5.6 fig-5.5's): the source figure's FINISHED run of today's config for this
+    job's arm, seed, reading and profile (the latest, if it was forced again), never a run
+    of other settings or of a study. Raises LookupError naming the command that makes it."""
+    from sbrl.report import _experiment_specs
+
+    experiment = _experiment_specs()[str(cfg.source)][0]
+    expected = Expected(experiment, str(cfg.profile)).config(str(cfg.arm), str(cfg.reading), int(cfg.seed))
+    found = None if expected is None else tracking.find_job_run(
+        str(cfg.source), str(cfg.arm), int(cfg.seed), str(cfg.profile), str(cfg.reading),
+        config_hash=tracking.config_hash(expected))
+    if found is None:
+        raise LookupError(f"{cfg.figure} analyses {cfg.source}'s trained agents, but {cfg.source} has no "
+                          f"FINISHED {cfg.profile} run of today's config of arm {cfg.arm!r}, seed {cfg.seed}: run "
+                          f"`make reproduce-{cfg.source}` first")
+    return found
