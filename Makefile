@@ -59,6 +59,8 @@ reproduce-all: $(addprefix reproduce-,$(FIGURES))
 # unreported setting on its own seeds), then its figure's report, whose Studies section shows it.
 study-%: setup
 	$(SWEEP) study=$*
+	@base="$$($(PY) -c 'from sbrl.report.studies import baseline_sweep; print(baseline_sweep("$*"))')"; \
+		if [ -n "$$base" ]; then echo "$(SWEEP) $$base"; $(SWEEP) $$base; fi
 	$(PY) -m sbrl.report $$($(PY) -c 'from sbrl.report.studies import figure_of; print(figure_of("$*"))') --profile $(PROFILE)
 
 # Paper reports go to reports/ (a figure without paper runs keeps its committed report),

@@ -136,3 +136,35 @@ def test_fig_4_3_runs_table_has_no_two_rows_of_one_name(tmp_path, monkeypatch):
                                          filter_string="tags.`sbrl.kind` = 'job'")
     names = [r.info.run_name for r in runs]
     assert len(names) >= 5 and len(set(names)) == len(names), names
+
+
+def test_a_study_with_baselines_compares_them_on_its_own_seeds(tmp_path, monkeypatch):
+    """fig-4.3's kernel-width study: RVM-RL at two widths on pilot seeds, against NN and GPTD
+    run at their own configs on the same seeds (its baseline sweep); those baseline runs are
+    on pilot seeds, so they never reach a verdict row, which is counted."""
+    from sbrl.report.studies import baseline_sweep
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", store_uri(tmp_path))
+    for arm in ("rvm", "nn", "gptd"):
+        for seed in (0, 1):
+            run_smoke("fig_4_3", f"fig_4_3/{arm}", seed)
+    assert baseline_sweep("fig_4_3_gamma") == \
+        "experiment=fig_4_3 arm=fig_4_3/nn,fig_4_3/gptd seed=range(100,105) reading=primary"
+    for seed in (100, 101):
+        for arm in ("nn", "gptd"):
+            run_smoke("fig_4_3", f"fig_4_3/{arm}", seed)
+        for value in ("0.1", "1.0"):
+            run_with(["study=fig_4_3_gamma", "arm=fig_4_3/rvm", f"seed={seed}", f"fa.gamma={value}"])
+    runs = report.load_runs("fig-4.3", "smoke")
+    assert runs.frame["seed"].max() == 1 and runs.left_out.pilot == 4 and runs.left_out.study == 4
+    target = report.render("fig-4.3", profile="smoke", out_dir=tmp_path / "out", log_to_mlflow=False)
+    claims = pd.read_csv(target / "claims.csv")
+    assert claims["runs"].eq(6).all()
+    sensitivity = pd.read_csv(target / "sensitivity.csv", dtype={"value": str})
+    assert set(sensitivity["claim_id"]) == {"C-4.3-rvm-fewest-steps", "C-4.3-nn-oscillates",
+                                            "C-4.3-gptd-stable-slower"}
+    assert sensitivity.groupby("value").size().to_dict() == {"0.1": 3, "1.0": 3}
+    assert sensitivity["text_n_rv"].eq(11.5).all() and sensitivity["n_rv"].notna().all()
+    readme = (target / "README.md").read_text()
+    assert "compared with nn, gptd at the experiment's own config on the same seeds" in readme
+    assert "4 runs on pilot seeds" in readme

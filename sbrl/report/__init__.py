@@ -46,7 +46,7 @@ import pandas as pd
 from sbrl import REPO_ROOT
 from sbrl import tracking
 from sbrl.config import PRIMARY  # the reading each report argues for
-from sbrl.report.selection import Expected, LeftOut, select
+from sbrl.report.selection import PILOT_SEEDS_FROM, Expected, LeftOut, select
 from sbrl.report.verdicts import Evidence, Threshold, decide, thresholds  # noqa: F401  (Evidence: re-exported)
 
 log = logging.getLogger(__name__)
@@ -138,6 +138,9 @@ class Runs:
     #: The study runs of the figure and profile (all of them; :mod:`sbrl.report.studies`
     #: selects each study's own configs).
     studies: pd.DataFrame = field(default_factory=pd.DataFrame, repr=False)
+    #: The runs on pilot seeds that are not of a study (the studies' baseline arms, run at
+    #: the experiment's own config), all of them.
+    pilot: pd.DataFrame = field(default_factory=pd.DataFrame, repr=False)
 
     def __len__(self) -> int:
         return len(self.frame)
@@ -328,16 +331,20 @@ def load_runs(figure: str, profile: str = "paper") -> Runs:
     study_column = f"tags.{tracking.TAG_STUDY}"
     in_study = frame[study_column].notna() & (frame[study_column] != "") if study_column in frame else False
     studies = frame[in_study].reset_index(drop=True) if study_column in frame else frame.iloc[0:0]
-    left_out = LeftOut(study=len(studies))
+    frame = frame[~in_study] if study_column in frame else frame
+    on_pilot = frame["seed"] >= PILOT_SEEDS_FROM
+    pilot, frame = frame[on_pilot].reset_index(drop=True), frame[~on_pilot]
+    left_out = LeftOut(study=len(studies), pilot=len(pilot))
     experiment, spec = _experiment_specs()[figure] if figure in _experiment_specs() else (None, {})
     if experiment is None:
         raise NoRuns(figure, profile, store, {})
     module = importlib.import_module(str(spec["module"]))
     expected = Expected(experiment, profile, arm_option=getattr(module, "arm_option", None))
-    kept = select(frame[~in_study] if study_column in frame else frame, expected, left_out)
+    kept = select(frame, expected, left_out)
     if kept.empty:
         raise NoRuns(figure, profile, store, {}, left_out)
-    return Runs(figure=figure, profile=profile, frame=kept, _client=client, left_out=left_out, studies=studies)
+    return Runs(figure=figure, profile=profile, frame=kept, _client=client, left_out=left_out, studies=studies,
+                pilot=pilot)
 
 
 # --------------------------------------------------------------------------------------

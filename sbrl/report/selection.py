@@ -10,7 +10,8 @@ exactly it) and the report takes only the FINISHED run whose ``sbrl.config_hash`
 config's hash (the latest, if a job was forced to run again). Every other run is left out
 and counted (:class:`LeftOut`): a run with other settings names the settings in which it
 differs from today's config; a run whose arm or reading no longer composes is counted as a
-config no longer composed; study runs are rendered in the report's Studies section only.
+config no longer composed; study runs, and runs on pilot seeds (:data:`PILOT_SEEDS_FROM`
+and up), are rendered in the report's Studies section only.
 
 A study's runs are selected by the same rule, with the study's own config
 (``study=<name>`` and the swept values) in place of the experiment's
@@ -32,6 +33,9 @@ from sbrl import tracking
 _NOT_SETTINGS = ("scales", "force", "reading_changed")
 #: How many differing settings one left-out line names per group of runs.
 _SHOWN_KEYS = 3
+#: Seeds from here on are pilot seeds: the studies choose settings on them, and no verdict
+#: row ever uses one (the paper seeds, 0 to 9, and extra seeds below this decide verdicts).
+PILOT_SEEDS_FROM = 100
 
 
 @dataclass
@@ -45,10 +49,11 @@ class LeftOut:
     other_settings: Counter = field(default_factory=Counter)
     gone: int = 0
     study: int = 0
+    pilot: int = 0  # runs of the experiment's own configs on pilot seeds (a study's baselines)
 
     @property
     def total(self) -> int:
-        return sum(self.other_settings.values()) + self.gone + self.study
+        return sum(self.other_settings.values()) + self.gone + self.study + self.pilot
 
     def __bool__(self) -> bool:
         return self.total > 0
@@ -66,6 +71,9 @@ class LeftOut:
             parts.append(f"{_runs(self.gone)} of configs no longer composed")
         if self.study:
             parts.append(f"{_runs(self.study)} of studies (rendered under Studies only)")
+        if self.pilot:
+            parts.append(f"{_runs(self.pilot)} on pilot seeds ({PILOT_SEEDS_FROM} and up: studies' baselines, "
+                         "never a verdict's)")
         return "left out: " + "; ".join(parts) if parts else ""
 
 

@@ -54,6 +54,10 @@ class Study:
     claims: Tuple[str, ...]
     description: str
     diagnostic: Optional[dict] = None
+    #: Arms the claims compare the swept arms with, run at the experiment's own config on the
+    #: study's seeds (``python -m sbrl -m experiment=<e> arm=... seed=...``: :func:`baseline_sweep`).
+    baselines: Tuple[str, ...] = ()
+    seed_text: str = "0"  # the seeds as the sweep writes them (``range(100,105)``)
 
     @property
     def parameter(self) -> str:
@@ -100,12 +104,24 @@ def load_study(path: Path) -> Study:
                  seeds=tuple(int(s) for s in _values(params.get("seed", "0"))),
                  arms=tuple(a.rsplit("/", 1)[-1] for a in _values(params.get("arm", ""))) if params.get("arm") else (),
                  claims=tuple(study.get("claims") or ()), description=_comment(path),
-                 diagnostic=dict(study["diagnostic"]) if study.get("diagnostic") else None)
+                 diagnostic=dict(study["diagnostic"]) if study.get("diagnostic") else None,
+                 baselines=tuple(str(a) for a in study.get("baselines") or ()),
+                 seed_text=str(params.get("seed", "0")))
 
 
 def studies_of(experiment: str) -> List[Study]:
     """The studies of an experiment, by name."""
     return [s for s in (load_study(p) for p in sorted(STUDY_DIR.glob("*.yaml"))) if s.experiment == experiment]
+
+
+def baseline_sweep(name: str) -> str:
+    """The overrides of a study's baseline sweep (``experiment=fig_4_3 arm=fig_4_3/nn,fig_4_3/gptd
+    seed=range(100,105) reading=primary``), or "" if it has no baselines."""
+    study = load_study(STUDY_DIR / f"{name}.yaml")
+    if not study.baselines:
+        return ""
+    arms = ",".join(f"{study.experiment}/{arm}" for arm in study.baselines)
+    return f"experiment={study.experiment} arm={arms} seed={study.seed_text} reading=primary"
 
 
 def study_names() -> List[str]:
@@ -165,6 +181,12 @@ def render_study(study: Study, runs, module, limits) -> StudyRender:
     value_columns = [f"tags.{tracking.TAG_STUDY_VALUE}{p}" for p in study.parameters]
     arm_option = getattr(module, "arm_option", None)
     rows, in_grid = [], np.zeros(len(mine), dtype=bool)
+    baselines = runs.pilot.iloc[0:0] if runs.pilot is None else runs.pilot
+    if study.baselines and len(baselines):
+        baselines = baselines[baselines["arm"].isin(study.baselines) & baselines["seed"].isin(study.seeds)]
+        baselines = select(baselines, Expected(study.experiment, runs.profile, (), arm_option), left_out)
+    else:
+        baselines = baselines.iloc[0:0]
     for combo in _product([study.grid[p] for p in study.parameters]):
         match = np.array(mine["seed"].isin(study.seeds), dtype=bool)
         for column, value in zip(value_columns, combo):
@@ -177,7 +199,8 @@ def render_study(study: Study, runs, module, limits) -> StudyRender:
         chosen = select(mine[match], Expected(study.experiment, runs.profile, extra, arm_option), left_out)
         if chosen.empty:
             continue
-        sub = dataclasses.replace(runs, frame=chosen)
+        sub = dataclasses.replace(runs, frame=pd.concat([chosen, baselines], ignore_index=True)
+                                  .sort_values(["arm", "seed"]).reset_index(drop=True))
         rendered = module.report(sub)
         _close(rendered.figure)
         n_rv, text_n_rv = _diagnostic(study, sub)
@@ -319,8 +342,10 @@ def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
         s = r.study
         grid = "; ".join(f"`{p}` ∈ {{{', '.join(s.grid[p])}}}" for p in s.parameters)
         own = ", ".join(f"`{p}` = {v}" for p, v in r.published.items())
+        base = f"; compared with {', '.join(s.baselines)} at the experiment's own config on the same seeds" \
+            if s.baselines else ""
         lines += [f"### Study `{s.name}` (version {s.version})", "", s.description, "",
-                  f"Grid: {grid}; seeds {_seeds_text(s.seeds)}; arms {', '.join(s.arms) or 'the experiment’s'}. "
+                  f"Grid: {grid}; seeds {_seeds_text(s.seeds)}; arms {', '.join(s.arms) or 'the experiment’s'}{base}. "
                   f"The experiment's own setting: {own or 'not composed'}. Run: `make study-{s.name}`.", ""]
         if r.left_out:
             lines += [f"Runs of this study {r.left_out.text()}.", ""]
