@@ -371,6 +371,7 @@ _EXAMPLES = [
     ("python -m sbrl -m experiment=fig_4_3 hydra/launcher=joblib_local", "the figure's sweep, all cores"),
     ("python -m sbrl -m experiment=fig_3_1 arm=fig_3_1/borvm fa.buffer_size=5,10,25", "a sweep of your own"),
     ("python -m sbrl experiment=fig_4_3 --help", "an experiment's arms and sweep"),
+    ("python -m sbrl -m study=fig_6_2_gamma hydra/launcher=joblib_local", "a study (then render its figure)"),
     ("python -m sbrl.report fig-3.1", "render a figure's report from MLflow"),
 ]
 
@@ -455,6 +456,11 @@ def general_help() -> str:
         default = default_arm(name)
         arms = [arm.split("/")[-1] + ("*" if arm == default else "") for arm in arms_of(name)]
         out.append(_wrap("arms: " + "  ".join(arms), rest=_INDENT + "      "))
+    studies = sorted((CONF_DIR / "study").glob("*.yaml"))
+    if studies:
+        out += ["", "studies (-m study=NAME: an experiment's sweep over a setting the text leaves open, on pilot",
+                "seeds; its figure's report shows it under Studies; conf/study/):"]
+        out += [_entry(path.stem, _summary(_comment(path)).removeprefix("Study: ")) for path in studies]
     out += ["", "profiles (profile=NAME):"]
     out += [_entry(p, _PROFILE_NOTES.get(p, "") + (" (default)" if p == root.profile else "")) for p in PROFILES]
     out += ["", "launchers (with -m: hydra/launcher=NAME):"]
