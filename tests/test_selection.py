@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections import Counter
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -105,6 +106,10 @@ def test_a_study_renders_its_section_and_sensitivity_csv_and_no_verdict(store, t
     assert f"## Studies" in readme and f"### Study `{STUDY}` (version 1)" in readme
     assert (after / f"study-{STUDY}.png").stat().st_size > 0
     assert "8 runs of studies (rendered under Studies only)" in readme
+    # the pilot protocol's choice: the value furthest to the claim's side (<= 1.5: the smallest ratio)
+    best = sensitivity.loc[sensitivity["statistic"].idxmin(), "value"]
+    assert f"- `pilot_tuned`: fa.gamma = {best} — the best C-6.2-fixed-fit statistic over the grid" in readme
+    assert "rv_calibrated" not in readme  # the study gives no text count
 
 
 def test_every_committed_study_composes_and_names_its_grid():
@@ -168,3 +173,6 @@ def test_a_study_with_baselines_compares_them_on_its_own_seeds(tmp_path, monkeyp
     readme = (target / "README.md").read_text()
     assert "compared with nn, gptd at the experiment's own config on the same seeds" in readme
     assert "4 runs on pilot seeds" in readme
+    rv = sensitivity.drop_duplicates("value")
+    nearest = rv.loc[np.abs(np.log(rv["n_rv"] / 11.5)).idxmin(), "value"]
+    assert f"- `rv_calibrated`: fa.gamma = {nearest} — the mean final RV count nearest the text's 11.5" in readme

@@ -327,19 +327,20 @@ def load_runs(figure: str, profile: str = "paper") -> Runs:
     frame = frame[frame["profile"] == profile]
     if frame.empty:
         raise NoRuns(figure, profile, store, {str(k): int(v) for k, v in counts.items()})
-    # exactly the runs of the configs the figure's experiment composes today (selection.py)
+    # exactly the runs of the configs the figure's experiment composes today (selection.py);
+    # study runs and runs on pilot seeds are kept apart for the Studies section
     study_column = f"tags.{tracking.TAG_STUDY}"
-    in_study = frame[study_column].notna() & (frame[study_column] != "") if study_column in frame else False
-    studies = frame[in_study].reset_index(drop=True) if study_column in frame else frame.iloc[0:0]
-    frame = frame[~in_study] if study_column in frame else frame
-    on_pilot = frame["seed"] >= PILOT_SEEDS_FROM
-    pilot, frame = frame[on_pilot].reset_index(drop=True), frame[~on_pilot]
+    in_study = (frame[study_column].fillna("") != "") if study_column in frame else pd.Series(False, frame.index)
+    on_pilot = ~in_study & (frame["seed"] >= PILOT_SEEDS_FROM)
+    studies, pilot = frame[in_study].reset_index(drop=True), frame[on_pilot].reset_index(drop=True)
     left_out = LeftOut(study=len(studies), pilot=len(pilot))
-    experiment, spec = _experiment_specs()[figure] if figure in _experiment_specs() else (None, {})
-    if experiment is None:
+    specs = _experiment_specs()
+    if figure not in specs:
         raise NoRuns(figure, profile, store, {})
+    experiment, spec = specs[figure]
     module = importlib.import_module(str(spec["module"]))
     expected = Expected(experiment, profile, arm_option=getattr(module, "arm_option", None))
+    frame = frame[~in_study & ~on_pilot]
     kept = select(frame, expected, left_out)
     if kept.empty:
         raise NoRuns(figure, profile, store, {}, left_out)

@@ -167,6 +167,40 @@ class StudyRender:
     left_out: "object"  # selection.LeftOut of the study's runs
     figure: "object"  # a matplotlib Figure, or None without rows
     published: Dict[str, str]  # parameter → its value in the experiment's own config
+    #: The values the pilot protocol picks from these runs (:func:`choices`): name → (value,
+    #: the rule, what decided it).
+    choices: Dict[str, Tuple[str, str, str]] = dataclasses.field(default_factory=dict)
+
+
+def choices(study: Study, rows: pd.DataFrame, limits) -> Dict[str, Tuple[str, str, str]]:
+    """The two settings the pilot runs choose (on the study's pilot seeds only, never on the
+    seeds that decide a verdict):
+
+    - ``pilot_tuned``: the value whose runs score best on the study's deciding claim (its
+      first claim: the figure's main learning claim), best meaning furthest to the claim's
+      side of its threshold — the text's "best from our pilot tests";
+    - ``rv_calibrated`` (a study whose diagnostic carries the text's RV count): the value whose
+      mean final RV count is nearest the text's, in log ratio. Sparsity claims under it are
+      calibrated, not evidence.
+    """
+    out: Dict[str, Tuple[str, str, str]] = {}
+    decides = study.claims[0]
+    mine = rows[(rows["claim_id"] == decides) & rows["statistic"].notna()]
+    if len(mine) and decides in limits:
+        sign = 1.0 if limits[decides].side in (">", ">=") else -1.0
+        best = mine.iloc[int(np.argmax(sign * mine["statistic"].to_numpy(float)))]
+        out["pilot_tuned"] = (best["value"], f"the best {decides} statistic over the grid ({limits[decides]} holds)",
+                              f"{best['statistic']:.3g} [{best['ci_low']:.3g}, {best['ci_high']:.3g}] on seeds "
+                              f"{best['seeds']}")
+    rv = rows.drop_duplicates("value")
+    rv = rv[rv["n_rv"].notna() & (rv["n_rv"] > 0) & rv["text_n_rv"].notna()]
+    if len(rv):
+        gap = np.abs(np.log(rv["n_rv"].to_numpy(float) / rv["text_n_rv"].to_numpy(float)))
+        near = rv.iloc[int(np.argmin(gap))]
+        out["rv_calibrated"] = (near["value"], f"the mean final RV count nearest the text's {near['text_n_rv']:g} "
+                                               "(in log ratio)",
+                                f"{near['n_rv']:.3g} RVs on seeds {near['seeds']}")
+    return out
 
 
 def render_study(study: Study, runs, module, limits) -> StudyRender:
@@ -181,7 +215,7 @@ def render_study(study: Study, runs, module, limits) -> StudyRender:
     value_columns = [f"tags.{tracking.TAG_STUDY_VALUE}{p}" for p in study.parameters]
     arm_option = getattr(module, "arm_option", None)
     rows, in_grid = [], np.zeros(len(mine), dtype=bool)
-    baselines = runs.pilot.iloc[0:0] if runs.pilot is None else runs.pilot
+    baselines = runs.pilot  # the experiment's own configs on pilot seeds
     if study.baselines and len(baselines):
         baselines = baselines[baselines["arm"].isin(study.baselines) & baselines["seed"].isin(study.seeds)]
         baselines = select(baselines, Expected(study.experiment, runs.profile, (), arm_option), left_out)
@@ -217,7 +251,8 @@ def render_study(study: Study, runs, module, limits) -> StudyRender:
         left_out.other_settings["values or seeds outside the study's grid"] += int((~in_grid).sum())
     published = _published(study, runs.profile)
     data = pd.DataFrame(rows, columns=SENSITIVITY_COLUMNS + ["verdict", "threshold", "what"])
-    return StudyRender(study, data, left_out, _plot(study, data, published, limits) if rows else None, published)
+    return StudyRender(study, data, left_out, _plot(study, data, published, limits) if rows else None, published,
+                       choices(study, data, limits))
 
 
 def _product(grids):
@@ -362,5 +397,9 @@ def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
                 rv += f" / {_num(row.text_n_rv)}"
             lines.append(f"| {_cell(row.value)} | {row.claim_id} | {_cell(stat)} | {row.verdict} | {rv} | {row.seeds} |")
         lines.append("")
+        for name, (value, rule, why) in r.choices.items():
+            lines.append(f"- `{name}`: {s.parameter} = {value} — {rule}: {why}.")
+        if r.choices:
+            lines.append("")
     return lines
 
