@@ -31,7 +31,7 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from sbrl import REPO_ROOT
+from sbrl import REPO_ROOT, require_checkout
 from sbrl.config import PRIMARY, ConfigValueError, apply_reading, register_configs, validate
 from sbrl.tracking import causes
 
@@ -510,7 +510,9 @@ def help_text(args: Sequence[str]) -> str:
 
 
 def main(argv: Optional[Iterable[str]] = None) -> None:
-    """``python -m sbrl``: sbrl's help, or preflight and then hand the command line to Hydra."""
+    """``python -m sbrl``: sbrl's help, or preflight and then hand the command line to Hydra
+    (from a checkout only: :func:`sbrl.require_checkout`)."""
+    require_checkout("sbrl")
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         if any(arg in HELP_FLAGS for arg in args):

@@ -11,6 +11,7 @@ import argparse
 import logging
 import sys
 
+from sbrl import require_checkout
 from sbrl.report import (
     PROFILES,
     NoRuns,
@@ -23,6 +24,7 @@ from sbrl.report import (
 
 
 def main(argv=None) -> int:
+    require_checkout("sbrl.report")  # the figures' modules and configs are the checkout's
     parser = argparse.ArgumentParser(prog="python -m sbrl.report", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("figures", nargs="*", help="figure ids, e.g. fig-3.1 table-4.1")
