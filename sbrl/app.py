@@ -32,7 +32,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from sbrl import REPO_ROOT, require_checkout
-from sbrl.config import PRIMARY, ConfigValueError, apply_reading, register_configs, validate
+from sbrl.config import PRIMARY, SCHEMA_SUFFIX, ConfigValueError, apply_reading, register_configs, validate
 from sbrl.tracking import causes
 
 CONF_DIR = REPO_ROOT / "conf"
@@ -162,7 +162,9 @@ def one_line(err: BaseException) -> str:
         text = str(cause)
         options = re.search(r"Available options in '([^']+)':(.*?)(Config search path|$)", text, re.S)
         if options:
-            names = ", ".join(line.strip() for line in options.group(2).splitlines() if line.strip())
+            # the group's options as a person chooses them: not the schemas the option files name
+            names = ", ".join(name for name in (line.strip() for line in options.group(2).splitlines())
+                              if name and not name.endswith(SCHEMA_SUFFIX))
             text = text[: options.start()] + f"(available {options.group(1)} options: {names})"
         for line in text.splitlines():
             line = line.strip()
@@ -205,6 +207,7 @@ def compose_job(overrides: Sequence[str], return_hydra_config: bool = False,
 
     chosen = _choices(overrides)
     check_arm(chosen.get("experiment"), chosen.get("arm"))
+    check_reading(chosen.get("experiment"), chosen.get("reading"))
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
@@ -266,6 +269,31 @@ def experiment_names() -> List[str]:
     return sorted((path.stem for path in (CONF_DIR / "experiment").glob("*.yaml")), key=_natural)
 
 
+def experiment_figures() -> Dict[str, str]:
+    """experiment → its figure id (``fig_3_1`` → ``fig-3.1``): the ``figure`` of
+    conf/experiment/<name>.yaml, the MLflow experiment's name and the report's."""
+    return {name: str(OmegaConf.load(CONF_DIR / "experiment" / f"{name}.yaml").figure) for name in experiment_names()}
+
+
+def experiment_named(spelling: str) -> str:
+    """The experiment ``spelling`` names: an experiment's name (``fig_3_1``) or its figure id
+    (``fig-3.1``); anything else unchanged (composing reports it)."""
+    by_figure = {figure: name for name, figure in experiment_figures().items()}
+    return by_figure.get(spelling, spelling)
+
+
+def _experiments_by_name(args: Sequence[str]) -> List[str]:
+    """The command line with each ``experiment=`` value (or comma list of them) spelled as
+    the experiment's name: ``experiment=fig-3.1`` -> ``experiment=fig_3_1``."""
+    out = []
+    for arg in args:
+        key, is_set, value = arg.partition("=")
+        if is_set and key.lstrip("+") == "experiment" and not arg.startswith("-"):
+            arg = f"{key}={','.join(experiment_named(v) for v in value.split(','))}"
+        out.append(arg)
+    return out
+
+
 def arms_of(experiment: str) -> List[str]:
     """An experiment's arms as ``arm=`` values: one per file conf/arm/<experiment>/<arm>.yaml."""
     return sorted((f"{experiment}/{path.stem}" for path in (CONF_DIR / "arm" / experiment).glob("*.yaml")),
@@ -297,6 +325,18 @@ def check_arm(experiment: Optional[str], arm: Optional[str]) -> None:
         owner = arm.rsplit("/", 1)[0]
         raise ConfigError(f"arm {arm!r} belongs to {owner}, not {experiment}: {listing}")
     raise ConfigError(f"arm {arm!r} does not exist: {listing}")
+
+
+def check_reading(experiment: Optional[str], reading: Optional[str]) -> None:
+    """An experiment runs the readings its sweep names (:func:`readings_of`): any other
+    ``reading=`` (one written for another figure, which would change nothing here and be
+    skipped) is a :class:`ConfigError` that lists the experiment's readings. A reading of
+    the experiment that leaves a given arm unchanged is still skipped when it runs."""
+    if experiment is None or reading is None or experiment not in experiment_names():
+        return  # no experiment, or an unknown one: composing reports it
+    own = readings_of(experiment)
+    if reading not in own:
+        raise ConfigError(f"reading {reading!r} is not a reading of {experiment}: its readings are {', '.join(own)}")
 
 
 def readings_of(experiment: str) -> List[str]:
@@ -513,7 +553,7 @@ def main(argv: Optional[Iterable[str]] = None) -> None:
     """``python -m sbrl``: sbrl's help, or preflight and then hand the command line to Hydra
     (from a checkout only: :func:`sbrl.require_checkout`)."""
     require_checkout("sbrl")
-    args = list(sys.argv[1:] if argv is None else argv)
+    args = _experiments_by_name(sys.argv[1:] if argv is None else argv)
     try:
         if any(arg in HELP_FLAGS for arg in args):
             print(help_text(args))

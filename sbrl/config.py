@@ -20,6 +20,8 @@ from typing import Any, Dict, List, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
+from sbrl.seeding import MAX_SEED
+
 #: The profiles: ``paper`` is the dissertation's scale, ``smoke`` shrinks the counts only.
 PROFILES = ("paper", "smoke")
 #: The reading every figure's report argues for from the text (conf/reading/primary.yaml).
@@ -530,8 +532,12 @@ class Config:
     evaluation: Any = None
 
 
+#: How a schema's name ends (``rvm_schema``): an option file's base, not an option itself.
+SCHEMA_SUFFIX = "_schema"
+
+
 def register_configs() -> None:
-    """Register every schema; the option YAMLs refer to them by name."""
+    """Register every schema; the option YAMLs refer to them by name (``- rvm_schema``)."""
     cs = ConfigStore.instance()
     cs.store(name="base_config", node=Config)
     for name, node in {
@@ -597,10 +603,12 @@ def apply_reading(cfg: DictConfig) -> List[str]:
 
 
 def validate(cfg: DictConfig) -> None:
-    """Check what composition cannot: an experiment is chosen, the profile exists, and each
+    """Check what composition cannot: an experiment is chosen, the seed is one numpy's seed
+    sequences and the store take (:data:`sbrl.seeding.MAX_SEED`), the profile exists, and each
     group's values are in range. Raises :class:`ConfigValueError` with a full key path."""
     if cfg.get("figure") is None or cfg.get("module") is None:
         raise ConfigValueError("experiment", "is missing: choose one with experiment=<name>")
+    _require(0 <= cfg.seed <= MAX_SEED, "seed", f"must be an integer from 0 to 2**63 - 1 (got {cfg.seed})")
     _require(cfg.profile in PROFILES, "profile", f"must be one of {list(PROFILES)} (got {cfg.profile!r})")
     _require(cfg.profile in cfg.scales, "profile", f"{cfg.profile!r} has no scale in this experiment")
     _require(cfg.arm is not None, "arm", "is missing: the experiment must choose a default arm")

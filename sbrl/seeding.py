@@ -11,6 +11,12 @@ import zlib
 
 import numpy as np
 
+#: The largest seed a job takes. numpy's SeedSequence (:func:`rng`) takes any non-negative
+#: integer, however large (a negative one it refuses: "expected non-negative integer"); the
+#: limit is the store's: a run's seed is a tag read back as a 64-bit integer (the report's
+#: runs table), so the largest is 2**63 - 1.
+MAX_SEED = 2**63 - 1
+
 
 def rng(seed: int, stream: str) -> np.random.Generator:
     """The generator of the named ``stream`` of run ``seed``."""

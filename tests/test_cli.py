@@ -20,6 +20,11 @@ CONF = REPO / "conf"
 EXPERIMENTS = sorted(path.stem for path in (CONF / "experiment").glob("*.yaml"))
 
 
+def readings(experiment: str):
+    """The readings the experiment's sweep runs (its hydra.sweeper.params.reading)."""
+    return str(OmegaConf.load(CONF / "experiment" / f"{experiment}.yaml").hydra.sweeper.params.reading).split(",")
+
+
 def arms(experiment: str):
     """The experiment's arms as ``arm=`` values (fig_3_1/orvm, ...)."""
     return sorted(f"{experiment}/{path.stem}" for path in (CONF / "arm" / experiment).glob("*.yaml"))
@@ -41,6 +46,15 @@ BAD_INPUT = [
     (["experiment=fig_3_1", "fa.gamma=-1"], ["fa.gamma"]),
     (["experiment=fig_3_1", "env=nosuchenv"], ["nosuchenv"]),
     (["experiment=fig_3_1", "seed=abc"], ["seed", "'abc'", "integer"]),
+    # numpy's seed sequences refuse a negative seed (after the run was created, it used to
+    # FAIL); the store reads seeds back as 64-bit integers (sbrl.seeding.MAX_SEED)
+    (["experiment=fig_3_1", "seed=-1"], ["seed", "(got -1)"]),
+    (["experiment=fig_3_1", f"seed={2**63}"], ["seed", f"(got {2**63})"]),
+    (["-m", "experiment=fig_3_1", "profile=smoke", "seed=0,-1"], ["seed", "(got -1)"]),
+    # a reading of another figure (it used to be skipped without a word) lists the experiment's
+    (["experiment=fig_3_1", "reading=nn_reinit"], ["reading", "'nn_reinit'", "fig_3_1", *readings("fig_3_1")]),
+    (["-m", "experiment=fig_3_1", "profile=smoke", "reading=primary,nn_reinit"], ["'nn_reinit'", *readings("fig_3_1")]),
+    (["experiment=fig_3_1", "reading=nosuch"], ["'nosuch'", *readings("fig_3_1")]),
     (["experiment=fig_3_1", "fa.gamma=abc"], ["fa.gamma", "'abc'", "number"]),
     (["experiment=fig_3_1", "fa.gama=0.1"], ["fa.gama"]),
     ([], ["experiment"]),
@@ -73,6 +87,72 @@ def test_bad_input_is_one_line_error_and_creates_no_run(args, names, tmp_path):
         assert name in lines[0]
     assert result.returncode == 2
     assert all_job_runs(uri, tmp_path) == []
+
+
+#: The groups whose unknown option Hydra reports with the group's options (an unknown
+#: reading or arm is sbrl's own error, listing the experiment's, above).
+GROUPS = sorted(path.name for path in CONF.iterdir() if path.is_dir() and path.name not in ("arm", "reading", "hydra"))
+
+
+@pytest.mark.parametrize("group", GROUPS)
+def test_an_unknown_option_lists_the_groups_options_without_its_schemas(group):
+    """A schema (``env_schema``) is the base of the option files, not an option to choose."""
+    from sbrl import app
+
+    args = [f"{group}=nosuch"] if group == "experiment" else ["experiment=fig_3_1", f"{group}=nosuch"]
+    with pytest.raises(app.ConfigError) as raised:
+        app.compose_job(args)
+    (line,) = str(raised.value).splitlines()
+    listed = line.split(f"available {group} options: ")[1].rstrip(")").split(", ")
+    assert "nosuch" in line and "_schema" not in line
+    assert set(path.stem for path in (CONF / group).glob("*.yaml")) <= set(listed)
+
+
+def test_a_reading_of_the_experiment_that_leaves_an_arm_unchanged_still_skips(tracking_store):
+    """fig-4.3's nn_reinit reading changes its NN arm only: its RVM job is skipped, no run."""
+    from sbrl import app
+
+    assert "nn_reinit" in readings("fig_4_3")
+    assert app.run_job(app.compose_job(["experiment=fig_4_3", "profile=smoke", "arm=fig_4_3/rvm",
+                                        "reading=nn_reinit"])) is None
+    assert job_runs(tracking_store, "fig-4.3") == []
+
+
+def test_both_tools_take_an_experiment_by_its_figure_id_or_its_name(tmp_path, monkeypatch):
+    """``experiment=fig-3.1`` (the MLflow experiment's and the report's name) runs fig_3_1, and
+    ``python -m sbrl.report fig_3_1`` renders fig-3.1, for every experiment."""
+    from sbrl import app, report
+
+    for experiment in EXPERIMENTS:
+        figure = str(OmegaConf.load(CONF / "experiment" / f"{experiment}.yaml").figure)
+        assert app.experiment_named(figure) == app.experiment_named(experiment) == experiment
+        assert report.figure_id(experiment) == report.figure_id(figure) == figure
+    assert app._experiments_by_name(["-m", "experiment=table-4.1,box2d-practice", "seed=1"]) == [
+        "-m", "experiment=table_4_1,box2d_practice", "seed=1"]
+    uri = store_uri(tmp_path)
+    result = run_cli(["experiment=fig-3.1", "profile=smoke", "arm=fig_3_1/orvm"], uri, tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert [r.info.status for r in job_runs(uri, "fig-3.1")] == ["FINISHED"]
+    page = run_cli(["experiment=box2d-practice", "--help"], uri, tmp_path)
+    assert page.returncode == 0 and "usage: python -m sbrl experiment=box2d_practice" in page.stdout, page.stderr
+
+    from sbrl.report.__main__ import main
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+    out = tmp_path / "smoke-reports"
+    assert main(["fig_3_1", "--profile", "smoke", "--no-mlflow", "--out", str(out), "--allow-incomplete"]) == 0
+    assert (out / "fig-3.1" / "claims.csv").is_file()
+
+
+def test_an_unknown_figure_is_a_one_line_error_before_any_report(tmp_path, monkeypatch, capsys):
+    from sbrl.report.__main__ import main
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", store_uri(tmp_path))
+    out = tmp_path / "smoke-reports"
+    assert main(["fig_3_1", "fig-9.9", "--profile", "smoke", "--no-mlflow", "--out", str(out)]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("sbrl.report: error: unknown figure 'fig-9.9'") and "fig-3.1" in line
+    assert not out.exists()
 
 
 def test_every_experiment_defaults_to_and_sweeps_its_own_arms():

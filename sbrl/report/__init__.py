@@ -245,6 +245,10 @@ def _short_commit(commit: str) -> str:
     return head[:7] + dirty
 
 
+class UnknownFigure(LookupError):
+    """A figure id (or experiment name) that no conf/experiment/*.yaml has."""
+
+
 class NoRuns(LookupError):
     """The figure has no FINISHED job runs of the profile in the store (nothing is rendered)."""
 
@@ -359,6 +363,19 @@ def _experiment_specs() -> Dict[str, Tuple[str, dict]]:
         if data.get("figure") and data.get("module"):
             out[str(data["figure"])] = (path.stem, data)
     return out
+
+
+def figure_id(name: str) -> str:
+    """The figure ``name`` names: a figure id (``fig-3.1``) or its experiment's name
+    (``fig_3_1``, as ``python -m sbrl experiment=`` takes it). Raises :class:`UnknownFigure`
+    for any other name."""
+    specs = _experiment_specs()
+    by_experiment = {experiment: figure for figure, (experiment, _) in specs.items()}
+    figure = by_experiment.get(name, name)
+    if figure not in specs:
+        raise UnknownFigure(f"unknown figure {name!r} (known: {', '.join(specs)}, or their experiments' names "
+                            f"as python -m sbrl takes them, e.g. {next(iter(by_experiment), '')})")
+    return figure
 
 
 def experiment_modules() -> Dict[str, str]:
@@ -510,6 +527,7 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
     """Render one figure's report from its FINISHED ``profile`` runs; returns its directory.
 
     ``out_dir`` defaults to ``reports/`` (paper) or ``outputs/smoke-reports/`` (smoke).
+    ``figure``: its id or its experiment's name (:func:`figure_id`; :class:`UnknownFigure`).
     Raises :class:`NoRuns` (nothing written: a committed report stays as it is) when the
     figure has no such runs, :class:`IncompleteRuns` (a NoRuns) when an arm of its sweep has
     fewer primary-reading runs than the text's (unless ``allow_incomplete``: the report then
@@ -524,8 +542,7 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
 
     out_dir = output_dir(profile, out_dir)
     specs = _experiment_specs()
-    if figure not in specs:
-        raise LookupError(f"unknown figure {figure!r} (known: {', '.join(specs)})")
+    figure = figure_id(figure)
     experiment, spec = specs[figure]
     module = importlib.import_module(str(spec["module"]))
     every = load_runs(figure, profile)

@@ -1,5 +1,6 @@
 """``python -m sbrl.report FIGURE [FIGURE ...] [--profile paper|smoke] [--out DIR]``; ``--all``
-renders every figure. Reads MLflow only; see :mod:`sbrl.report`.
+renders every figure. A figure is named by its id (``fig-3.1``) or its experiment's name
+(``fig_3_1``); an unknown one is an error (one line, exit status 2) before any is rendered. Reads MLflow only; see :mod:`sbrl.report`.
 
 Paper reports (the default) go to reports/; a figure with no FINISHED paper runs is not
 rendered and its committed report stays as it is (one line says so). Smoke reports go to
@@ -16,7 +17,9 @@ from sbrl.report import (
     PROFILES,
     NoRuns,
     OutDirRefused,
+    UnknownFigure,
     experiment_modules,
+    figure_id,
     not_rendered_message,
     output_dir,
     render,
@@ -27,7 +30,7 @@ def main(argv=None) -> int:
     require_checkout("sbrl.report")  # the figures' modules and configs are the checkout's
     parser = argparse.ArgumentParser(prog="python -m sbrl.report", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("figures", nargs="*", help="figure ids, e.g. fig-3.1 table-4.1")
+    parser.add_argument("figures", nargs="*", help="figure ids, e.g. fig-3.1 table-4.1 (or fig_3_1 table_4_1)")
     parser.add_argument("--all", action="store_true", help="every figure (those without runs are skipped)")
     parser.add_argument("--profile", choices=PROFILES, default="paper",
                         help="which runs to render (default: paper; there is no fallback to smoke)")
@@ -43,7 +46,11 @@ def main(argv=None) -> int:
     for noisy in ("mlflow", "alembic", "matplotlib"):
         logging.getLogger(noisy).setLevel(logging.WARNING)
 
-    figures = list(args.figures) or (list(experiment_modules()) if args.all else [])
+    try:
+        figures = [figure_id(name) for name in args.figures] or (list(experiment_modules()) if args.all else [])
+    except UnknownFigure as err:
+        print(f"sbrl.report: error: {err}", file=sys.stderr)
+        return 2
     if not figures:
         parser.error("name a figure (e.g. fig-3.1) or pass --all")
     try:
