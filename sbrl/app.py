@@ -97,13 +97,14 @@ def _task(cfg: DictConfig) -> None:
 def _hydra_main() -> None:
     """Hand ``sys.argv`` to Hydra (:func:`main` calls it after :func:`preflight`). An
     interrupted job or sweep ends with one line per job it marked KILLED and how to resume,
-    exit status 128 + the signal, not a traceback."""
+    exit status 128 + the signal, not a traceback; so does a sweep whose joblib worker was
+    killed outright (the out-of-memory killer), with exit status 1 (:mod:`sbrl.progress`)."""
     from contextlib import nullcontext
     from unittest import mock
 
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 
-    from sbrl.progress import close_left_running, report_interrupt
+    from sbrl.progress import WorkerLost, close_left_running, lost_workers_reported, report_interrupt, report_lost_worker
 
     _, multirun, skip = _split_cli(sys.argv[1:])
     # Preflight composed and validated every job of this sweep; Hydra's sweeper would compose
@@ -112,10 +113,12 @@ def _hydra_main() -> None:
     once = (mock.patch.object(BasicSweeper, "validate_batch_is_legal", lambda self, batch: None)
             if multirun and not skip else nullcontext())
     try:
-        with once:
+        with once, lost_workers_reported() if multirun else nullcontext():
             hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")(_task)()
     except KeyboardInterrupt as err:
         sys.exit(report_interrupt(err))
+    except WorkerLost as err:
+        sys.exit(report_lost_worker(err))
     except BaseException:  # a sweep stopped by an error: joblib killed its other workers
         close_left_running()
         raise

@@ -27,10 +27,17 @@ first waits (up to :data:`GRACE_SECONDS`) for its workers to end their runs them
 forwarding the signal to any it may not have reached, then marks KILLED whatever they left
 RUNNING. The command prints one line per job marked KILLED and how to resume, and exits
 with status 128 + the signal.
+
+A joblib worker killed outright (SIGKILL: the out-of-memory killer): loky fails every job
+of the sweep and kills the other workers. Before it does, their running jobs are asked to
+stop (SIGTERM), so that their runs end KILLED with their metrics flushed; the parent marks
+the dead worker's run KILLED, prints one line per KILLED job (why) and how to resume, and
+exits with status 1 (:func:`lost_workers_reported`, :func:`report_lost_worker`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -41,7 +48,7 @@ import sys
 import time
 import uuid
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 log = logging.getLogger("sbrl.progress")
 
@@ -466,41 +473,48 @@ def _on_parent_signal(signum, frame):  # pragma: no cover - exercised through a 
     raise KeyboardInterrupt
 
 
-def _wait_for_workers(signum: int, grace: float = GRACE_SECONDS) -> None:
+def _wait_for_workers(signum: int, grace: float = GRACE_SECONDS, forward_after: float = 1.0,
+                      why: str = "interrupted", stop_on_interrupt: bool = False) -> set:
+    """Wait (up to ``grace`` seconds) until no live worker has a RUNNING run of this sweep,
+    sending ``signum`` after ``forward_after`` seconds to those that still have one; returns
+    the pids it signalled. ``stop_on_interrupt``: stop waiting once the parent is interrupted
+    (a thread other than the one its signal handler waits in)."""
     from sbrl import tracking
 
     sweep, exp_id = _PARENT["sweep"], _PARENT["experiment_id"]
     mlflow_client = tracking.client()
     start = time.monotonic()
-    announced = forwarded = False
-    while time.monotonic() - start < grace:
+    announced = False
+    signalled: set = set()
+    while time.monotonic() - start < grace and not (stop_on_interrupt and _PARENT.get("signal") is not None):
         running = tracking.sweep_runs(mlflow_client, exp_id, sweep.id, "RUNNING")
         alive = [tracking.run_pid(r) for r in running if _child_alive(tracking.run_pid(r))]
         if not alive:
-            return
+            break
         if not announced:
             clear_status()
-            print(f"interrupted: waiting for {len(alive)} running job(s) to end their runs "
-                  f"(Ctrl-C again to stop at once)", file=sys.stderr, flush=True)
+            print(f"{why}: waiting for {len(alive)} running job(s) to end their runs "
+                  f"(Ctrl-C {'again ' if why == 'interrupted' else ''}to stop at once)", file=sys.stderr, flush=True)
             announced = True
-        if not forwarded and time.monotonic() - start > 1.0:
-            for pid in alive:  # e.g. `kill <parent pid>`: the workers never got the signal
+        if time.monotonic() - start >= forward_after:
+            for pid in set(alive) - signalled:  # e.g. `kill <parent pid>`: the workers never got the signal
                 try:
                     os.kill(pid, signum)
                 except OSError:
                     pass
-            forwarded = True
+                signalled.add(pid)
         time.sleep(0.2)
+    return signalled
 
 
-def _close_killed_workers_runs(wait: float) -> List[Any]:
-    """The runs of this process's sweep: once its killed workers' processes are gone (up
-    to ``wait`` seconds), those they left RUNNING are marked KILLED."""
+def _close_killed_workers_runs(wait: float) -> Tuple[List[Any], set]:
+    """The runs of this process's sweep, and the ids of those it marked KILLED: once its
+    killed workers' processes are gone (up to ``wait`` seconds), the runs they left RUNNING."""
     from sbrl import tracking
 
     sweep = _PARENT.get("sweep")
     if sweep is None:
-        return []
+        return [], set()
     mlflow_client = tracking.client()
     exp_id = _PARENT["experiment_id"]
     deadline = time.monotonic() + wait
@@ -509,8 +523,9 @@ def _close_killed_workers_runs(wait: float) -> List[Any]:
         if not any(_child_alive(tracking.run_pid(r)) for r in running) or time.monotonic() > deadline:
             break
         time.sleep(0.2)
-    tracking.reap_orphans(mlflow_client, exp_id, sweep=sweep.id)
-    return sorted(tracking.sweep_runs(mlflow_client, exp_id, sweep.id), key=lambda r: r.info.start_time or 0)
+    reaped = {run.info.run_id for run in tracking.reap_orphans(mlflow_client, exp_id, sweep=sweep.id)}
+    runs = sorted(tracking.sweep_runs(mlflow_client, exp_id, sweep.id), key=lambda r: r.info.start_time or 0)
+    return runs, reaped
 
 
 def close_left_running() -> None:
@@ -548,7 +563,7 @@ def report_interrupt(err: Optional[BaseException] = None) -> int:
     left_running: List[str] = []
     if sweep is not None:
         try:
-            for run in _close_killed_workers_runs(wait=10):
+            for run in _close_killed_workers_runs(wait=10)[0]:
                 label = run.data.tags.get(tracking.TAG_JOB) or run.info.run_name
                 if run.info.status == "KILLED":
                     killed.setdefault(run.info.run_id, label)
@@ -568,7 +583,119 @@ def report_interrupt(err: Optional[BaseException] = None) -> int:
               f"ends", file=sys.stderr)
     if not killed and not left_running:
         print(f"interrupted by {name}: no job was running", file=sys.stderr)
+    _print_resume()
+    return 128 + int(signum)
+
+
+def _print_resume() -> None:
     command = " ".join(shlex.quote(a) for a in [Path(sys.executable).name, "-m", "sbrl", *sys.argv[1:]])
     print(f"to resume, run the same command again (its FINISHED jobs are skipped): {command}",
           file=sys.stderr, flush=True)
-    return 128 + int(signum)
+
+
+# --------------------------------------------------------------------------------------
+# A worker killed outright
+# --------------------------------------------------------------------------------------
+class WorkerLost(BaseException):
+    """A joblib worker of the sweep died (SIGKILL: the out-of-memory killer, ``kill -9``).
+    Raised in place of loky's ``TerminatedWorkerError`` (its cause), and not an Exception,
+    so that it passes Hydra's error report (a traceback) to :func:`report_lost_worker`, as an
+    interrupt passes to :func:`report_interrupt`."""
+
+
+def _lost_worker(err: BaseException) -> bool:
+    """Whether ``err`` (or a cause) is loky's error for a worker that died."""
+    from sbrl.tracking import causes
+
+    return any(type(cause).__name__ == "TerminatedWorkerError" for cause in causes(err))
+
+
+def _stop_running_jobs() -> None:
+    """A worker died: loky fails every job of the sweep and SIGKILLs the other workers next.
+    Their running jobs are first asked to stop (SIGTERM), so that their runs end KILLED with
+    their metrics flushed; the workers' pids go to ``_PARENT["stopped"]``."""
+    if _PARENT.get("sweep") is None:
+        return
+    try:
+        _PARENT["stopped"] = _wait_for_workers(int(signal.SIGTERM), forward_after=0.0,
+                                               why="a worker died; stopping the other jobs", stop_on_interrupt=True)
+    except Exception as err:  # the store is unreachable: the parent reaps the runs afterwards
+        print(f"sbrl: could not stop the running jobs: {err}", file=sys.stderr)
+
+
+@contextlib.contextmanager
+def lost_workers_reported():
+    """While a sweep runs in this (parent) process: when loky finds a joblib worker dead, the
+    other running jobs end their runs KILLED before loky kills their workers
+    (:func:`_stop_running_jobs`; loky fails their jobs whatever they do, so they cannot
+    finish), and its TerminatedWorkerError leaves the launcher as :class:`WorkerLost`.
+
+    loky's hook is its executor manager's ``terminate_broken`` (a private method: if a
+    joblib release renames it, a worker's death still ends the sweep with the summary, the
+    other runs reaped KILLED without their last metrics)."""
+    from unittest import mock
+
+    from hydra_plugins.hydra_joblib_launcher.joblib_launcher import JoblibLauncher
+    from joblib.externals.loky import process_executor
+
+    manager = getattr(process_executor, "_ExecutorManagerThread", None)
+    terminate_broken = getattr(manager, "terminate_broken", None)
+    launch = JoblibLauncher.launch
+
+    def stop_jobs_then_terminate(self, bpe):
+        _stop_running_jobs()
+        terminate_broken(self, bpe)
+
+    def launch_reporting_lost_workers(self, *args, **kwargs):
+        try:
+            return launch(self, *args, **kwargs)
+        except Exception as err:
+            if _lost_worker(err):
+                raise WorkerLost(str(err)) from err
+            raise
+
+    with contextlib.ExitStack() as patches:
+        if terminate_broken is not None:
+            patches.enter_context(mock.patch.object(manager, "terminate_broken", stop_jobs_then_terminate))
+        patches.enter_context(mock.patch.object(JoblibLauncher, "launch", launch_reporting_lost_workers))
+        yield
+
+
+def report_lost_worker(err: WorkerLost) -> int:
+    """After a worker of the sweep died: mark KILLED what it left RUNNING, print one line per
+    job of the sweep that ended KILLED (why), how many did not start, and how to resume;
+    returns the exit status (1)."""
+    import re
+
+    from sbrl import tracking
+
+    codes = re.search(r"exit codes of the workers are \{(.*?)\}", str(err))
+    how = codes.group(1) if codes else "killed outright"
+    died = f"its worker process died: {how}, as the out-of-memory killer does"
+    stopped = _PARENT.get("stopped") or set()
+    sweep = _PARENT.get("sweep")
+    runs, reaped = [], set()
+    try:
+        runs, reaped = _close_killed_workers_runs(wait=10)
+    except Exception as store_err:  # the store is unreachable: the next job reaps the runs
+        print(f"sbrl: could not check the sweep's runs: {store_err}", file=sys.stderr)
+    clear_status()
+    for run in runs:
+        label = run.data.tags.get(tracking.TAG_JOB) or run.info.run_name
+        if run.info.run_id in reaped and tracking.run_pid(run) not in stopped:
+            print(f"KILLED {label} ({died})", file=sys.stderr)
+        elif run.info.run_id in reaped:
+            print(f"KILLED {label} (stopped because a worker died; killed before it closed its run: its last "
+                  f"metrics are lost)", file=sys.stderr)
+        elif run.info.status == "KILLED":
+            print(f"KILLED {label} (stopped because a worker died; its metrics are kept)", file=sys.stderr)
+        elif run.info.status == "RUNNING":
+            print(f"RUNNING {label}: its process is still alive; the next job marks it KILLED once it ends",
+                  file=sys.stderr)
+    if sweep is not None and sweep.total:
+        counts = sweep.counts()
+        not_started = sweep.total - counts["start"] - counts["skipped"]
+        if not_started > 0:
+            print(f"{not_started} of the sweep's {sweep.total} jobs did not start", file=sys.stderr)
+    _print_resume()
+    return 1

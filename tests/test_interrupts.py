@@ -221,6 +221,44 @@ def test_ctrl_c_on_a_joblib_sweep_leaves_no_run_running_and_names_the_killed_job
     assert "Traceback" not in err and "leaked semaphore" not in err, err
 
 
+def test_a_worker_killed_outright_ends_the_sweep_with_its_jobs_killed_and_the_resume_line(tmp_path):
+    """SIGKILL of one joblib worker (what the out-of-memory killer does): loky fails every job
+    of the sweep, so the other running job ends its run KILLED with its metrics flushed before
+    loky kills its worker; the command names both jobs, says how to resume, no traceback."""
+    uri = store_uri(tmp_path)
+    args = [sys.executable, "-m", "sbrl", "-m", "experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/orvm",
+            "seed=0,1,2", "reading=primary", "data.n_samples=200000", "hydra/launcher=joblib",
+            "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'sweep'}"]
+    process = subprocess.Popen(args, env=_env(uri), cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               start_new_session=True, text=True)
+    try:
+        deadline = time.time() + 180
+        while True:
+            assert process.poll() is None and time.time() < deadline, process.communicate()[1][-2000:]
+            running = [r for r in job_runs(uri, "fig-3.1") if r.info.status == "RUNNING" and r.data.metrics]
+            if len(running) == 2:
+                break
+            time.sleep(0.5)
+        victim, survivor = running
+        os.kill(tracking.run_pid(victim), signal.SIGKILL)
+        out, err = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    assert process.returncode == 1
+    assert "Traceback" not in err and "TerminatedWorkerError" not in err and "leaked semaphore" not in err, err
+    runs = {r.info.run_id: r for r in job_runs(uri, "fig-3.1")}
+    assert [r for r in runs.values() if r.info.status == "RUNNING"] == []
+    assert runs[victim.info.run_id].info.status == runs[survivor.info.run_id].info.status == "KILLED"
+    assert runs[survivor.info.run_id].data.metrics  # flushed when it closed its run
+    lines = [line for line in err.splitlines() if line.startswith("KILLED ")]
+    assert sorted(lines) == sorted([
+        f"KILLED {victim.data.tags['sbrl.job']} (its worker process died: SIGKILL(-9), as the out-of-memory killer does)",
+        f"KILLED {survivor.data.tags['sbrl.job']} (stopped because a worker died; its metrics are kept)"])
+    assert "1 of the sweep's 3 jobs did not start" in err
+    assert "to resume, run the same command again" in err and "seed=0,1,2" in err
+
+
 # --------------------------------------------------------------------------------------
 # What the terminal shows; skipping
 # --------------------------------------------------------------------------------------
