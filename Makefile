@@ -1,9 +1,6 @@
 # sbrl — reproduce Lee (2017), Sparse Bayesian Reinforcement Learning.
-#   make setup                  the virtual environment (.venv) with every extra
-#   make test                   the test suite (smoke profile; what CI runs)
-#   make reproduce-fig-3.1      one figure: its sweep (arms x seeds, parallel), then its report
-#   make reproduce-fig-3.1 PROFILE=smoke   the same at tiny scale (report in outputs/smoke-reports)
-#   make reproduce-all | report | mlflow-ui | bench | clean
+# `make help` lists the targets (from the `## ` comments beside them); `make` alone is
+# `make setup`.
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
@@ -16,9 +13,14 @@ FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 table-4.1 fig-4.6 fig
 SWEEP = $(PY) -m sbrl -m hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS) profile=$(PROFILE)
 experiment_of = $(subst .,_,$(subst -,_,$(1)))
 
-.PHONY: setup test reproduce-all report mlflow-ui bench clean clean-runs
+.PHONY: setup help test reproduce-all report mlflow-ui bench clean clean-runs
 
-setup: $(VENV)/.installed
+setup: $(VENV)/.installed  ## the virtual environment .venv: sbrl editable with every extra (the checkout's harness)
+
+help:  ## this list
+	@echo 'usage: make TARGET [PROFILE=paper|smoke] [JOBS=N] [PORT=N]'
+	@awk -F':.*## ' '/^[a-z][a-zA-Z0-9.%-]*:.*## / {t = $$1; sub(/%/, "FIGURE", t); printf "  %-22s %s\n", t, $$2}' $(MAKEFILE_LIST)
+	@echo '  FIGURE is one of: $(FIGURES)'
 
 $(VENV)/.installed: pyproject.toml
 	@echo "make setup: creating $(VENV) and installing sbrl with its extras (quiet; a few minutes on a fresh machine)"
@@ -27,11 +29,11 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[dev,bench,box2d,cluster]"
 	touch $@
 
-test: setup
+test: setup  ## the test suite (smoke profile; what CI runs)
 	$(PY) -m pytest -q
 
 # make reproduce-fig-4.3 → the fig_4_3 sweep, then the fig-4.3 report.
-reproduce-%: setup
+reproduce-%: setup  ## reproduce-fig-3.1: one figure's sweep (arms x seeds, JOBS in parallel), then its report
 	$(SWEEP) experiment=$(call experiment_of,$*)
 	$(PY) -m sbrl.report $* --profile $(PROFILE)
 
@@ -41,27 +43,27 @@ reproduce-fig-4.4 reproduce-fig-4.8 reproduce-fig-4.9 reproduce-table-4.1: repro
 reproduce-fig-4.7: reproduce-fig-4.6
 reproduce-fig-5.6: reproduce-fig-5.5
 
-reproduce-all: $(addprefix reproduce-,$(FIGURES))
+reproduce-all: $(addprefix reproduce-,$(FIGURES))  ## every figure in dissertation order (PROFILE=smoke: tiny scale)
 
 # Paper reports go to reports/ (a figure without paper runs keeps its committed report),
 # smoke reports (PROFILE=smoke) to outputs/smoke-reports/.
-report: setup
+report: setup  ## every figure's report from the store (paper: reports/, smoke: outputs/smoke-reports/)
 	$(PY) -m sbrl.report --all --profile $(PROFILE)
 
 # The MLflow UI on the local store, bound to this machine only.
-mlflow-ui: setup
+mlflow-ui: setup  ## the MLflow UI on the local store, http://127.0.0.1:PORT
 	@echo "MLflow UI on http://127.0.0.1:$(PORT): switch the sidebar from GenAI to Model training for the runs tables"
 	@echo "  (or open http://127.0.0.1:$(PORT)/#/experiments/<id>/runs?workflowType=machine_learning); job runs only: tags.sbrl.kind = 'job'"
 	$(VENV)/bin/mlflow ui --backend-store-uri "$${MLFLOW_TRACKING_URI:-sqlite:///$(CURDIR)/mlflow.db}" \
 		--host 127.0.0.1 --port $(PORT)
 
-bench: setup
+bench: setup  ## the benchmarks under bench/
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 # Generated files only; the runs (mlflow.db, mlartifacts/) stay: `make clean-runs` deletes them.
-clean:
+clean:  ## generated files (outputs/, caches); the runs stay
 	rm -rf outputs .pytest_cache build *.egg-info
 	find . -name __pycache__ -type d -prune -not -path './$(VENV)/*' -exec rm -rf {} +
 
-clean-runs:
+clean-runs:  ## delete the local runs (mlflow.db, mlartifacts/)
 	rm -rf mlflow.db mlartifacts

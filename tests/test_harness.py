@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import urllib.request
@@ -237,3 +238,18 @@ def test_the_runs_commit_is_dirty_for_code_changes_not_for_rendered_reports(tmp_
     assert tracking.git_commit() == clean
     (tmp_path / "code.py").write_text("x = 2\n")
     assert tracking.git_commit() == clean + "-dirty"
+
+
+def test_make_help_lists_every_target_with_one_line():
+    """``make help``: one line per target of the Makefile's .PHONY list (its ``## `` comment);
+    ``make`` alone still builds the venv (its first target is setup)."""
+    result = subprocess.run(["make", "--no-print-directory", "help"], cwd=REPO, capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+    makefile = (REPO / "Makefile").read_text()
+    phony = next(line for line in makefile.splitlines() if line.startswith(".PHONY:")).split()[1:]
+    described = {line.split()[0]: line for line in result.stdout.splitlines()[1:] if line.startswith("  ")}
+    for target in phony:
+        assert target in described and len(described[target].split()) > 1, target
+    assert "reproduce-FIGURE" in described and "fig-3.1" in result.stdout
+    assert re.search(r"^([a-z][\w.%-]*):(?!=)", makefile, re.M).group(1) == "setup"  # the default goal
