@@ -205,6 +205,8 @@ def run_online_job(cfg: DictConfig, run) -> None:
     for e in tqdm(range(1, n_episodes + 1), desc=f"{cfg.figure} {cfg.arm} seed={cfg.seed}", leave=False, disable=None):
         m = agent.run_episode(n_steps)
         metrics = {"reward": m["reward"], "n_rv": m["n_rv"], "exploration": m["exploration"]}
+        if "unconverged_fits" in m:  # the episode's per-sample fits that max_iter stopped
+            metrics["unconverged_fits"] = m["unconverged_fits"]
         if every and (e % every == 0 or e == n_episodes):
             metrics.update(evaluate(agent.q_values))
         run.log_metrics(e, metrics)

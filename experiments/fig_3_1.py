@@ -10,13 +10,16 @@ damped cosine (our choice; the dissertation does not name its second output).
 from __future__ import annotations
 
 import logging
+import warnings
 
 import numpy as np
 from hydra.utils import instantiate
 from omegaconf import DictConfig
+from sklearn.exceptions import ConvergenceWarning
 from tqdm import tqdm
 
 from experiments._curves import curve_data, rms
+from sbrl.fa.online import unconverged_fits
 
 log = logging.getLogger(__name__)
 
@@ -59,18 +62,24 @@ def run(cfg: DictConfig, run) -> None:
     multi_output = T.shape[1] > 1
     every = int(cfg.scale.snapshot_every)
     estimates, estimate_steps = [], []
-    for i in tqdm(range(len(X)), desc=f"{cfg.figure} {cfg.arm} seed={cfg.seed}", leave=False, disable=None):
-        fa.partial_fit(X[i:i + 1], T[i:i + 1] if multi_output else T[i:i + 1, 0])
-        prediction = np.asarray(fa.predict(X_grid)).reshape(T_grid.shape)
-        n_rv = sum(len(r) for r in relevance_vector_sets(fa))
-        run.log_metrics(i + 1, {"rms": rms(prediction, T_grid), "n_rv": n_rv})
-        if (i + 1) % every == 0 or i + 1 == len(X):
-            estimates.append(prediction)
-            estimate_steps.append(i + 1)
+    stopped = 0  # per-sample fits (of every output) that max_iter stopped so far
+    # The dissertation caps each per-sample fit at 100 iterations: a fit the cap stops is
+    # expected, and recorded per sample ("converged") instead of warned.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        for i in tqdm(range(len(X)), desc=f"{cfg.figure} {cfg.arm} seed={cfg.seed}", leave=False, disable=None):
+            fa.partial_fit(X[i:i + 1], T[i:i + 1] if multi_output else T[i:i + 1, 0])
+            prediction = np.asarray(fa.predict(X_grid)).reshape(T_grid.shape)
+            n_rv = sum(len(r) for r in relevance_vector_sets(fa))
+            converged = unconverged_fits(fa) == stopped  # 0: max_iter stopped this sample's fit
+            stopped = unconverged_fits(fa)
+            run.log_metrics(i + 1, {"rms": rms(prediction, T_grid), "n_rv": n_rv, "converged": float(converged)})
+            if (i + 1) % every == 0 or i + 1 == len(X):
+                estimates.append(prediction)
+                estimate_steps.append(i + 1)
     final_rms = rms(prediction, T_grid)
-    # the share of the per-sample fits that max_iter stopped before the stopping rule
-    members = getattr(fa, "estimators_", [fa])
-    unconverged = sum(getattr(m, "n_unconverged_", 0) for m in members) / (len(X) * len(members))
+    # the share of the per-sample fits (of every output) that max_iter stopped
+    unconverged = stopped / (len(X) * len(getattr(fa, "estimators_", [fa])))
     run.log_metrics(len(X), {"final_rms": final_rms, "final_n_rv": n_rv, "unconverged_share": unconverged})
     log.info("%s seed=%d: %d RVs, RMS %.4f against the true curve", cfg.arm, cfg.seed, n_rv, final_rms)
     rv_sets = relevance_vector_sets(fa)

@@ -253,3 +253,47 @@ def test_make_help_lists_every_target_with_one_line():
         assert target in described and len(described[target].split()) > 1, target
     assert "reproduce-FIGURE" in described and "fig-3.1" in result.stdout
     assert re.search(r"^([a-z][\w.%-]*):(?!=)", makefile, re.M).group(1) == "setup"  # the default goal
+
+
+# --------------------------------------------------------------------------------------
+# The dissertation's iteration cap: recorded per fit, not warned about
+# --------------------------------------------------------------------------------------
+def _run_recording_warnings(overrides):
+    """Run one job; no ConvergenceWarning may reach the terminal (here: be issued at all)."""
+    import warnings
+
+    from sklearn.exceptions import ConvergenceWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run_id = app.run_job(app.compose_job(overrides))
+    assert not [w for w in caught if issubclass(w.category, ConvergenceWarning)], [str(w.message) for w in caught]
+    return tracking.client().get_run(run_id)
+
+
+def test_fig_3_1_records_the_per_sample_fits_max_iter_stopped_instead_of_warning(tracking_store):
+    """moRVM at smoke scale: some per-sample fits reach the text's 100 iterations."""
+    run = _run_recording_warnings(["experiment=fig_3_1", "profile=smoke", "arm=fig_3_1/morvm"])
+    client = tracking.client()
+    converged = {m.step: m.value for m in client.get_metric_history(run.info.run_id, "converged")}
+    assert converged.keys() == {m.step for m in client.get_metric_history(run.info.run_id, "rms")}  # every sample
+    assert 0.0 in converged.values() and set(converged.values()) <= {0.0, 1.0}
+    assert run.data.metrics["unconverged_share"] > 0
+
+
+def test_online_rvm_rl_counts_the_fits_max_iter_stopped_per_episode_instead_of_warning(tracking_store):
+    run = _run_recording_warnings(["experiment=fig_3_3", "profile=smoke"])
+    counts = [m.value for m in tracking.client().get_metric_history(run.info.run_id, "unconverged_fits")]
+    assert counts and sum(counts) > 0 and all(c >= 0 for c in counts)
+
+
+def test_the_library_estimator_still_warns_at_its_iteration_cap():
+    """Used directly, as any scikit-learn estimator: the harness alone records instead."""
+    import numpy as np
+    from sklearn.exceptions import ConvergenceWarning
+
+    from sbrl.fa import OnlineRVM
+
+    X = np.linspace(-5, 5, 20)[:, None]
+    with pytest.warns(ConvergenceWarning, match="max_iter=1"):
+        OnlineRVM(max_iter=1).partial_fit(X, np.sinc(X[:, 0] / np.pi))

@@ -51,12 +51,15 @@ state.
 from __future__ import annotations
 
 import time
+import warnings
 from typing import Dict, Optional
 
 import numpy as np
+from sklearn.exceptions import ConvergenceWarning
 
 from sbrl.agents.common import DIVERGED_FACTOR, StateActionInputs, as_state, diverges, make_env, state_bounds  # noqa: F401  (DIVERGED_FACTOR: re-exported)
 from sbrl.fa._base import single_threaded_blas
+from sbrl.fa.online import unconverged_fits
 
 #: The TD-target rules: SARSA (Algorithm 1) and Q-learning (the one-line variant).
 RULES = ("sarsa", "q_learning")
@@ -208,7 +211,9 @@ class OnlineSARSAAgent:
         """One episode of Algorithm 1: ``n_steps`` samples from a fresh reset, each one a
         SARSA update; then the exploration parameter decays once. Returns the episode's
         ``reward`` (mean reward per step), ``return``, ``n_rv`` (bases of the FA at the
-        end), ``exploration`` (ε or τ used during the episode) and timings."""
+        end), ``exploration`` (ε or τ used during the episode), timings and
+        ``unconverged_fits`` (the episode's per-sample fits that ``max_iter`` stopped: counted
+        here, not warned about)."""
         env, clock = self.env, time.perf_counter
         seed = self.env_seed if self.episodes == 0 else None
         explore = self._exploration_value()
@@ -216,7 +221,11 @@ class OnlineSARSAAgent:
         a = self._choose(self._q_state(s))
         total = 0.0
         t_fit = t_env = 0.0
-        with single_threaded_blas():  # as every fit is: entered once per episode, not per step
+        stopped = unconverged_fits(self.fa)
+        # The chapter caps each per-sample fit at 100 iterations: a fit the cap stops is
+        # expected, and counted per episode ("unconverged_fits") instead of warned.
+        with single_threaded_blas(), warnings.catch_warnings():  # entered once per episode, not per step
+            warnings.simplefilter("ignore", ConvergenceWarning)
             for _ in range(n_steps):
                 t0 = clock()
                 obs, r, terminated, _, _ = env.step(a)
@@ -243,7 +252,8 @@ class OnlineSARSAAgent:
         self.time_env += t_env
         return {"reward": total / n_steps, "return": total, "n_rv": float(count_bases(self.fa)),
                 "exploration": explore, "time_fit": t_fit, "time_env": t_env,
-                "diverged": float(self.diverged_at is not None)}
+                "diverged": float(self.diverged_at is not None),
+                "unconverged_fits": float(unconverged_fits(self.fa) - stopped)}
 
     def _exploration_value(self) -> float:
         for name in ("epsilon", "temperature"):

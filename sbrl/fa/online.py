@@ -618,6 +618,13 @@ def _buffer_of(X, t, alpha):
     return X_buf, t_buf
 
 
+def unconverged_fits(fa: Any) -> int:
+    """How many per-sample fits of an online FA ``max_iter`` stopped before the stopping
+    rule: an :class:`OnlineRVM`'s ``n_unconverged_``, summed over the outputs of a
+    :class:`~sbrl.fa.multi.MultiOutputRVM` (0 for another FA, or before any sample)."""
+    return sum(int(getattr(est, "n_unconverged_", 0)) for est in getattr(fa, "estimators_", [fa]))
+
+
 def forgetting_factor(beta_memory: Optional[float]) -> float:
     """λ of ``beta_memory`` (see :class:`OnlineRVM`): 1 for None, 0 for 0, else 1 − 1/m."""
     if beta_memory is None:
