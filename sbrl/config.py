@@ -608,7 +608,7 @@ def validate(cfg: DictConfig) -> None:
     group's values are in range. Raises :class:`ConfigValueError` with a full key path."""
     if cfg.get("figure") is None or cfg.get("module") is None:
         raise ConfigValueError("experiment", "is missing: choose one with experiment=<name>")
-    _require(0 <= cfg.seed <= MAX_SEED, "seed", f"must be an integer from 0 to 2**63 - 1 (got {cfg.seed})")
+    _require(0 <= cfg.seed <= MAX_SEED, "seed", f"must be an integer from 0 to {MAX_SEED} (got {cfg.seed})")
     _require(cfg.profile in PROFILES, "profile", f"must be one of {list(PROFILES)} (got {cfg.profile!r})")
     _require(cfg.profile in cfg.scales, "profile", f"{cfg.profile!r} has no scale in this experiment")
     _require(cfg.arm is not None, "arm", "is missing: the experiment must choose a default arm")

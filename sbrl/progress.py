@@ -474,11 +474,13 @@ def _on_parent_signal(signum, frame):  # pragma: no cover - exercised through a 
 
 
 def _wait_for_workers(signum: int, grace: float = GRACE_SECONDS, forward_after: float = 1.0,
-                      why: str = "interrupted", stop_on_interrupt: bool = False) -> set:
+                      why: str = "interrupted", escape: str = "Ctrl-C again to stop at once",
+                      stop_on_interrupt: bool = False) -> set:
     """Wait (up to ``grace`` seconds) until no live worker has a RUNNING run of this sweep,
     sending ``signum`` after ``forward_after`` seconds to those that still have one; returns
-    the pids it signalled. ``stop_on_interrupt``: stop waiting once the parent is interrupted
-    (a thread other than the one its signal handler waits in)."""
+    the pids it signalled. ``why`` and ``escape`` make the line it prints once it waits.
+    ``stop_on_interrupt``: stop waiting once the parent is interrupted (when it waits in
+    another thread than the parent's signal handler)."""
     from sbrl import tracking
 
     sweep, exp_id = _PARENT["sweep"], _PARENT["experiment_id"]
@@ -493,8 +495,8 @@ def _wait_for_workers(signum: int, grace: float = GRACE_SECONDS, forward_after: 
             break
         if not announced:
             clear_status()
-            print(f"{why}: waiting for {len(alive)} running job(s) to end their runs "
-                  f"(Ctrl-C {'again ' if why == 'interrupted' else ''}to stop at once)", file=sys.stderr, flush=True)
+            print(f"{why}: waiting for {len(alive)} running job(s) to end their runs ({escape})",
+                  file=sys.stderr, flush=True)
             announced = True
         if time.monotonic() - start >= forward_after:
             for pid in set(alive) - signalled:  # e.g. `kill <parent pid>`: the workers never got the signal
@@ -618,7 +620,8 @@ def _stop_running_jobs() -> None:
         return
     try:
         _PARENT["stopped"] = _wait_for_workers(int(signal.SIGTERM), forward_after=0.0,
-                                               why="a worker died; stopping the other jobs", stop_on_interrupt=True)
+                                               why="a worker died; stopping the other jobs",
+                                               escape="Ctrl-C to stop at once", stop_on_interrupt=True)
     except Exception as err:  # the store is unreachable: the parent reaps the runs afterwards
         print(f"sbrl: could not stop the running jobs: {err}", file=sys.stderr)
 

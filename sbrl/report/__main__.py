@@ -1,6 +1,7 @@
 """``python -m sbrl.report FIGURE [FIGURE ...] [--profile paper|smoke] [--out DIR]``; ``--all``
 renders every figure. A figure is named by its id (``fig-3.1``) or its experiment's name
-(``fig_3_1``); an unknown one is an error (one line, exit status 2) before any is rendered. Reads MLflow only; see :mod:`sbrl.report`.
+(``fig_3_1``); an unknown one is an error (one line, exit status 2) before any is rendered.
+Reads MLflow only; see :mod:`sbrl.report`. Runs from a checkout (see :mod:`sbrl`).
 
 Paper reports (the default) go to reports/; a figure with no FINISHED paper runs is not
 rendered and its committed report stays as it is (one line says so). Smoke reports go to
