@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+import sbrl  # noqa: F401  (first: from a checkout it puts the checkout's root, with experiments/, on sys.path)
 from experiments._rl import build_fa, build_fitted_q
 from sbrl.agents.common import fixed_start_states
 from sbrl.agents.fitted_q import run_fitted_q
