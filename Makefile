@@ -1,11 +1,6 @@
 # sbrl — reproduce Lee (2017), Sparse Bayesian Reinforcement Learning.
-#   make setup                  the virtual environment (.venv) with every extra
-#   make test                   the test suite (smoke profile; what CI runs), then its numerical
-#                               tests again for a generic CPU (make test-generic-cpu)
-#   make reproduce-fig-3.1      one figure: its sweep (arms x seeds, parallel), then its report
-#   make reproduce-fig-3.1 PROFILE=smoke   the same at tiny scale (report in outputs/smoke-reports)
-#   make study-fig_6_2_gamma    a study (conf/study/): a sweep over a setting the text leaves open
-#   make reproduce-all | report | mlflow-ui | bench | clean
+# `make help` lists the targets (from the `## ` comments beside them); `make` alone is
+# `make setup`.
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
@@ -18,9 +13,15 @@ FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 table-4.1 fig-4.6 fig
 SWEEP = $(PY) -m sbrl -m hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS) profile=$(PROFILE)
 experiment_of = $(subst .,_,$(subst -,_,$(1)))
 
-.PHONY: setup test test-generic-cpu reproduce-all report mlflow-ui bench clean clean-runs
+.PHONY: setup help test test-generic-cpu reproduce-all report mlflow-ui bench clean clean-runs
 
-setup: $(VENV)/.installed
+setup: $(VENV)/.installed  ## the virtual environment .venv: sbrl editable with every extra (the checkout's harness)
+
+help:  ## this list
+	@echo 'usage: make TARGET [PROFILE=paper|smoke] [JOBS=N] [PORT=N]'
+	@awk -F':.*## ' '/^[a-z][a-zA-Z0-9.%-]*:.*## / {t = $$1; sub(/%/, (t ~ /^study/ ? "NAME" : "FIGURE"), t); printf "  %-22s %s\n", t, $$2}' $(MAKEFILE_LIST)
+	@echo '  FIGURE is one of: $(FIGURES)'
+	@echo "  NAME is one of: $$(ls conf/study | sed 's/\.yaml$$//' | tr '\n' ' ')"
 
 $(VENV)/.installed: pyproject.toml
 	@echo "make setup: creating $(VENV) and installing sbrl with its extras (quiet; a few minutes on a fresh machine)"
@@ -34,16 +35,16 @@ $(VENV)/.installed: pyproject.toml
 # off, so that a test that holds only for this CPU's exp or fused multiply-adds fails here.
 NUMERIC_TESTS = tests/test_kernels.py tests/test_online_rvm.py tests/test_rvm.py tests/test_scg.py \
 	tests/test_action_search.py tests/test_svr.py
-test: setup
+test: setup  ## the test suite (smoke profile; what CI runs), then its numerical tests for a generic CPU
 	$(PY) -m pytest -q
 	$(MAKE) --no-print-directory test-generic-cpu
 
-test-generic-cpu: setup
+test-generic-cpu: setup  ## the numerical tests as another CPU runs them (numba generic, numpy SIMD off)
 	NUMBA_CPU_NAME=generic NPY_DISABLE_CPU_FEATURES="$$($(PY) -c 'import numpy; core = getattr(numpy, "_core", None) or numpy.core; print(" ".join(core._multiarray_umath.__cpu_dispatch__))')" \
 		$(PY) -m pytest -q -p no:cacheprovider $(NUMERIC_TESTS)
 
 # make reproduce-fig-4.3 → the fig_4_3 sweep, then the fig-4.3 report.
-reproduce-%: setup
+reproduce-%: setup  ## reproduce-fig-3.1: one figure's sweep (arms x seeds, JOBS in parallel), then its report
 	$(SWEEP) experiment=$(call experiment_of,$*)
 	$(PY) -m sbrl.report $* --profile $(PROFILE)
 
@@ -53,11 +54,11 @@ reproduce-fig-4.4 reproduce-fig-4.8 reproduce-fig-4.9 reproduce-table-4.1: repro
 reproduce-fig-4.7: reproduce-fig-4.6
 reproduce-fig-5.6: reproduce-fig-5.5
 
-reproduce-all: $(addprefix reproduce-,$(FIGURES))
+reproduce-all: $(addprefix reproduce-,$(FIGURES))  ## every figure in dissertation order (PROFILE=smoke: tiny scale)
 
 # make study-fig_6_2_gamma → the study's sweep (conf/study/fig_6_2_gamma.yaml: its grid of an
 # unreported setting on its own seeds), then its figure's report, whose Studies section shows it.
-study-%: setup
+study-%: setup  ## study-fig_6_2_gamma: a study's sweep (conf/study/), its baselines, then its figure's report
 	$(SWEEP) study=$*
 	@base="$$($(PY) -c 'from sbrl.report.studies import baseline_sweep; print(baseline_sweep("$*"))')"; \
 		if [ -n "$$base" ]; then echo "$(SWEEP) $$base"; $(SWEEP) $$base; fi
@@ -65,23 +66,23 @@ study-%: setup
 
 # Paper reports go to reports/ (a figure without paper runs keeps its committed report),
 # smoke reports (PROFILE=smoke) to outputs/smoke-reports/.
-report: setup
+report: setup  ## every figure's report from the store (paper: reports/, smoke: outputs/smoke-reports/)
 	$(PY) -m sbrl.report --all --profile $(PROFILE)
 
 # The MLflow UI on the local store, bound to this machine only.
-mlflow-ui: setup
+mlflow-ui: setup  ## the MLflow UI on the local store, http://127.0.0.1:PORT
 	@echo "MLflow UI on http://127.0.0.1:$(PORT): switch the sidebar from GenAI to Model training for the runs tables"
 	@echo "  (or open http://127.0.0.1:$(PORT)/#/experiments/<id>/runs?workflowType=machine_learning); job runs only: tags.sbrl.kind = 'job'"
 	$(VENV)/bin/mlflow ui --backend-store-uri "$${MLFLOW_TRACKING_URI:-sqlite:///$(CURDIR)/mlflow.db}" \
 		--host 127.0.0.1 --port $(PORT)
 
-bench: setup
+bench: setup  ## the benchmarks under bench/
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 # Generated files only; the runs (mlflow.db, mlartifacts/) stay: `make clean-runs` deletes them.
-clean:
+clean:  ## generated files (outputs/, caches); the runs stay
 	rm -rf outputs .pytest_cache build *.egg-info
 	find . -name __pycache__ -type d -prune -not -path './$(VENV)/*' -exec rm -rf {} +
 
-clean-runs:
+clean-runs:  ## delete the local runs (mlflow.db, mlartifacts/)
 	rm -rf mlflow.db mlartifacts
