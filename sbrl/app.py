@@ -503,7 +503,7 @@ def general_help() -> str:
     if studies:
         out += ["", "studies (-m study=NAME: an experiment's sweep over a setting the text leaves open, on pilot",
                 "seeds; its figure's report shows it under Studies; conf/study/):"]
-        out += [_entry(path.stem, _summary(_comment(path)).removeprefix("Study: ")) for path in studies]
+        out += [_entry(path.stem, _summary(_comment(path))) for path in studies]
     out += ["", "profiles (profile=NAME):"]
     out += [_entry(p, _PROFILE_NOTES.get(p, "") + (" (default)" if p == root.profile else "")) for p in PROFILES]
     out += ["", "launchers (with -m: hydra/launcher=NAME):"]

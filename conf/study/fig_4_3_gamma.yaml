@@ -1,5 +1,5 @@
 # @package _global_
-# Study: the width of RVM-RL's kernel over mountain car's normalised (state, action) inputs.
+# The width of RVM-RL's kernel over mountain car's normalised (state, action) inputs.
 # The text gives gamma_k = 0.1 (section 4.2.1) but not how the inputs were scaled; scaling the
 # normalised inputs by s is the same as multiplying gamma_k by s^2, so this grid over gamma_k
 # (two decades, centred on the published 0.1) is the study of the unreported input scaling.

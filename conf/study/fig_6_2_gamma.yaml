@@ -1,5 +1,5 @@
 # @package _global_
-# Study: the kernel width gamma_k of fig-6.2's two RVMs. The text gives gamma_k = 0.06 for
+# The kernel width gamma_k of fig-6.2's two RVMs. The text gives gamma_k = 0.06 for
 # this figure; this study asks how C-6.2-fixed-fit and the full RVM's basis count move with it.
 defaults:
   - override /experiment: fig_6_2

@@ -401,5 +401,7 @@ def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
             lines.append(f"- `{name}`: {s.parameter} = {value} — {rule}: {why}.")
         if r.choices:
             lines.append("")
+    while lines and not lines[-1]:  # the report adds its own blank line after a section
+        lines.pop()
     return lines
 
