@@ -57,11 +57,13 @@ reproduce-fig-5.6: reproduce-fig-5.5
 reproduce-all: $(addprefix reproduce-,$(FIGURES))  ## every figure in dissertation order (PROFILE=smoke: tiny scale)
 
 # make study-fig_6_2_gamma → the study's sweep (conf/study/fig_6_2_gamma.yaml: its grid of an
-# unreported setting on its own seeds), then its figure's report, whose Studies section shows it.
-study-%: setup  ## study-fig_6_2_gamma: a study's sweep (conf/study/), its baselines, then its figure's report
+# unreported setting on its own seeds) and its baselines' sweep, the study rendered alone
+# (outputs/studies/<name>/: needs no verdict runs), then its figure's report (Studies section).
+study-%: setup  ## study-fig_6_2_gamma: a study's sweep (conf/study/) and baselines, the study alone (outputs/studies/), its figure's report
 	$(SWEEP) study=$*
 	@base="$$($(PY) -c 'from sbrl.report.studies import baseline_sweep; print(baseline_sweep("$*"))')"; \
 		if [ -n "$$base" ]; then echo "$(SWEEP) $$base"; $(SWEEP) $$base; fi
+	$(PY) -m sbrl.report.studies $* --profile $(PROFILE)
 	$(PY) -m sbrl.report $$($(PY) -c 'from sbrl.report.studies import figure_of; print(figure_of("$*"))') --profile $(PROFILE)
 
 # Paper reports go to reports/ (a figure without paper runs keeps its committed report),

@@ -110,6 +110,12 @@ def test_a_study_renders_its_section_and_sensitivity_csv_and_no_verdict(store, t
     best = sensitivity.loc[sensitivity["statistic"].idxmin(), "value"]
     assert f"- `pilot_tuned`: fa.gamma = {best} — the best C-6.2-fixed-fit statistic over the grid" in readme
     assert "rv_calibrated" not in readme  # the study gives no text count
+    # the study alone (before any verdict run would exist): the same rows
+    from sbrl.report.studies import render_alone
+
+    alone = render_alone(STUDY, "smoke", tmp_path / "alone")
+    pd.testing.assert_frame_equal(pd.read_csv(alone / "sensitivity.csv", dtype={"value": str}), sensitivity)
+    assert "- `pilot_tuned`" in (alone / "README.md").read_text()
 
 
 def test_every_committed_study_composes_and_names_its_grid():

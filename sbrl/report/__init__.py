@@ -288,13 +288,14 @@ class OutDirRefused(ValueError):
     """A smoke render aimed at ``reports/`` or at a directory holding paper-scale reports."""
 
 
-def load_runs(figure: str, profile: str = "paper") -> Runs:
+def load_runs(figure: str, profile: str = "paper", studies_only: bool = False) -> Runs:
     """The figure's FINISHED job runs of ``profile`` (``paper`` or ``smoke``; never the one
     for the other) that are runs of the configs its experiment composes today: for each
     (arm, reading, seed) in the store, the run whose config hash is that of today's config
     (:mod:`sbrl.report.selection`); the others are counted in :attr:`Runs.left_out`, study
     runs kept apart in :attr:`Runs.studies`. Raises :class:`NoRuns` (a LookupError) if no
-    run is left."""
+    run is left (``studies_only``: if there are neither study runs nor runs on pilot seeds;
+    the frame of verdict runs may then be empty: a study is read before the paper seeds run)."""
     import importlib
 
     import mlflow
@@ -346,7 +347,7 @@ def load_runs(figure: str, profile: str = "paper") -> Runs:
     expected = Expected(experiment, profile, arm_option=getattr(module, "arm_option", None))
     frame = frame[~in_study & ~on_pilot]
     kept = select(frame, expected, left_out)
-    if kept.empty:
+    if (studies.empty and pilot.empty) if studies_only else kept.empty:
         raise NoRuns(figure, profile, store, {}, left_out)
     return Runs(figure=figure, profile=profile, frame=kept, _client=client, left_out=left_out, studies=studies,
                 pilot=pilot)

@@ -365,8 +365,6 @@ def _x_axis(ax, study, values, xs, numeric, log_x) -> None:
 
 def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
     """The report's "Studies" section."""
-    from sbrl.report import _cell, _num
-
     if not renders:
         return []
     lines = ["", "## Studies", "",
@@ -374,34 +372,103 @@ def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
              "enter a verdict above. Each value's claims are computed by this figure's own report code on that "
              "value's runs. Data: [sensitivity.csv](sensitivity.csv).", ""]
     for r in renders:
-        s = r.study
-        grid = "; ".join(f"`{p}` ∈ {{{', '.join(s.grid[p])}}}" for p in s.parameters)
-        own = ", ".join(f"`{p}` = {v}" for p, v in r.published.items())
-        base = f"; compared with {', '.join(s.baselines)} at the experiment's own config on the same seeds" \
-            if s.baselines else ""
-        lines += [f"### Study `{s.name}` (version {s.version})", "", s.description, "",
-                  f"Grid: {grid}; seeds {_seeds_text(s.seeds)}; arms {', '.join(s.arms) or 'the experiment’s'}{base}. "
-                  f"The experiment's own setting: {own or 'not composed'}. Run: `make study-{s.name}`.", ""]
-        if r.left_out:
-            lines += [f"Runs of this study {r.left_out.text()}.", ""]
-        if r.rows.empty:
-            lines += ["No FINISHED runs of this study's configs yet.", ""]
-            continue
-        lines += [f"![{s.name}](study-{s.name}.png)", "",
-                  "| value | claim | statistic [95% CI] vs threshold | verdict at this value | final RVs (ours / text) | seeds |",
-                  "|---|---|---|---|---|---|"]
-        for row in r.rows.itertuples(index=False):
-            stat = "" if pd.isna(row.statistic) else f"{_num(row.statistic)} [{_num(row.ci_low)}, {_num(row.ci_high)}] vs {row.threshold}"
-            rv = "" if pd.isna(row.n_rv) else _num(row.n_rv)
-            if not pd.isna(row.text_n_rv):
-                rv += f" / {_num(row.text_n_rv)}"
-            lines.append(f"| {_cell(row.value)} | {row.claim_id} | {_cell(stat)} | {row.verdict} | {rv} | {row.seeds} |")
-        lines.append("")
-        for name, (value, rule, why) in r.choices.items():
-            lines.append(f"- `{name}`: {s.parameter} = {value} — {rule}: {why}.")
-        if r.choices:
-            lines.append("")
+        lines += [f"### Study `{r.study.name}` (version {r.study.version})", ""] + study_markdown(r) + [""]
     while lines and not lines[-1]:  # the report adds its own blank line after a section
         lines.pop()
     return lines
 
+
+def study_markdown(r: StudyRender) -> List[str]:
+    """One study's part: its question, grid and seeds, its figure, one row per (value,
+    claim), and the pilot protocol's choices."""
+    from sbrl.report import _cell, _num
+
+    s = r.study
+    grid = "; ".join(f"`{p}` ∈ {{{', '.join(s.grid[p])}}}" for p in s.parameters)
+    own = ", ".join(f"`{p}` = {v}" for p, v in r.published.items())
+    base = f"; compared with {', '.join(s.baselines)} at the experiment's own config on the same seeds" \
+        if s.baselines else ""
+    lines = [s.description, "",
+             f"Grid: {grid}; seeds {_seeds_text(s.seeds)}; arms {', '.join(s.arms) or 'the experiment’s'}{base}. "
+             f"The experiment's own setting: {own or 'not composed'}. Run: `make study-{s.name}`.", ""]
+    if r.left_out:
+        lines += [f"Runs of this study {r.left_out.text()}.", ""]
+    if r.rows.empty:
+        return lines + ["No FINISHED runs of this study's configs yet."]
+    lines += [f"![{s.name}](study-{s.name}.png)", "",
+              "| value | claim | statistic [95% CI] vs threshold | verdict at this value | final RVs (ours / text) | seeds |",
+              "|---|---|---|---|---|---|"]
+    for row in r.rows.itertuples(index=False):
+        stat = "" if pd.isna(row.statistic) else \
+            f"{_num(row.statistic)} [{_num(row.ci_low)}, {_num(row.ci_high)}] vs {row.threshold}"
+        rv = "" if pd.isna(row.n_rv) else _num(row.n_rv)
+        if not pd.isna(row.text_n_rv):
+            rv += f" / {_num(row.text_n_rv)}"
+        lines.append(f"| {_cell(row.value)} | {row.claim_id} | {_cell(stat)} | {row.verdict} | {rv} | {row.seeds} |")
+    if r.choices:
+        lines.append("")
+    for name, (value, rule, why) in r.choices.items():
+        lines.append(f"- `{name}`: {s.parameter} = {value} — {rule}: {why}.")
+    return lines
+
+
+# --------------------------------------------------------------------------------------
+# A study on its own: ``python -m sbrl.report.studies NAME``
+# --------------------------------------------------------------------------------------
+STUDY_OUTPUTS = REPO_ROOT / "outputs" / "studies"
+
+
+def render_alone(name: str, profile: str = "paper", out_dir: Optional[Path] = None) -> Path:
+    """A study's Studies section, its sensitivity.csv and figure, from its runs alone, into
+    ``outputs/studies/<name>/`` (or ``out_dir``): the pilot protocol reads a study before the
+    paper seeds run, so this needs no verdict runs (the figure's report shows the same
+    section once they exist). Returns the directory."""
+    import importlib
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sbrl.report import _experiment_specs, load_runs, thresholds
+
+    study = load_study(STUDY_DIR / f"{name}.yaml")
+    figure = figure_of(name)
+    module = importlib.import_module(str(_experiment_specs()[figure][1]["module"]))
+    rendered = render_study(study, load_runs(figure, profile, studies_only=True), module, thresholds())
+    target = Path(out_dir or STUDY_OUTPUTS) / name
+    target.mkdir(parents=True, exist_ok=True)
+    rendered.rows[SENSITIVITY_COLUMNS].to_csv(target / "sensitivity.csv", index=False)
+    if rendered.figure is not None:
+        rendered.figure.savefig(target / f"study-{name}.png", dpi=120, bbox_inches="tight")
+        plt.close(rendered.figure)
+    text = [f"# Study `{name}` of {figure} ({profile} runs, version {study.version})", ""] + study_markdown(rendered)
+    (target / "README.md").write_text("\n".join(text) + "\n")
+    return target
+
+
+def main(argv=None) -> int:
+    import argparse
+    import logging
+    import sys
+
+    from sbrl.report import NoRuns
+
+    parser = argparse.ArgumentParser(prog="python -m sbrl.report.studies",
+                                     description="Render one study from its runs alone (outputs/studies/NAME/).")
+    parser.add_argument("name", choices=study_names())
+    parser.add_argument("--profile", choices=("paper", "smoke"), default="paper")
+    parser.add_argument("--out", default=None)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    try:
+        target = render_alone(args.name, args.profile, Path(args.out) if args.out else None)
+    except NoRuns as err:
+        print(f"sbrl.report.studies: {err}", file=sys.stderr)
+        return 1
+    print((target / "README.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
