@@ -452,8 +452,10 @@ def main(argv=None) -> int:
     import logging
     import sys
 
+    from sbrl import require_checkout
     from sbrl.report import NoRuns
 
+    require_checkout("sbrl.report.studies")
     parser = argparse.ArgumentParser(prog="python -m sbrl.report.studies",
                                      description="Render one study from its runs alone (outputs/studies/NAME/).")
     parser.add_argument("name", choices=study_names())
