@@ -26,10 +26,14 @@ action." One job (one seed) runs the whole protocol:
 
 Choices where the text is silent: the tasks and the alternating run have fig-5.5's 200
 episodes each; the goal enters the input standardised like the arm's positions (the env's
-normalisation bounds, x in [−2, 14], y in [−8, 8]: the two goals' kernel factor is
-exp(−10 · (4/16)²) = 0.54, so what the arm learned for one goal carries over to the other);
-the transferred model is the plain union of the two tasks' RVs (no basis is shared: their
-goal columns differ).
+normalisation bounds, x in [−2, 14], y in [−8, 8], by sbrl's standardisation √12/(upper −
+lower) per unit). The two goals' kernel factor is then exp(−γ_k (4 · √12/16)²) = exp(−7.5),
+about 5e-4 (:func:`goal_kernel_factor` computes it with sbrl's own RBFKernel, and the report
+prints it): the goal input nearly separates the two goals, so an RV learned for one goal
+adds almost nothing to Q at the other, and the transferred model holds two nearly separate
+policies. Scaling by the two goals' own range (y in [−2, 2])
+would separate them completely (exp(−120)). The transferred model is the plain union of
+the two tasks' RVs (no basis is shared: their goal columns differ).
 
 C-5.7-transfer ("it quickly discovers good continuous actions and a near-optimal policy that
 reaches the goals quickly") is read as the policy reaching both goals at the end: each run's
@@ -75,9 +79,10 @@ PAPER_NOTES = """\
   (4, −2) (a pilot outside these runs, seed 0 start). RV sampling (eq. 5.2) only revisits
   the actions already stored, so a task whose goal no early action touches has no success to
   build on, as in fig-5.5.
-- The goal kernel (the primary reading: the goal standardised like the arm's positions, the
-  two goals' factor 0.54) cannot change this verdict: the (4, −2) task has no policy to carry
-  over. The other reading (the goals' own range) was not run.
+- The goal kernel (the goal standardised like the arm's positions; its factor between the two
+  goals is in the notes above, computed from the code) cannot change this verdict: the
+  (4, −2) task has no policy to carry over. The other scaling (the goals' own range) was not
+  run.
 """
 
 
@@ -140,6 +145,55 @@ def run(cfg: DictConfig, run) -> None:
 
 
 # ----- the report ----------------------------------------------------------------------
+def goal_bounds(goals) -> tuple:
+    """(lower, upper) of the goal's two input columns: the octopus env's own normalisation
+    bounds for the appended goal (those of the arm's positions), as the agent's kernel gets
+    them (:func:`experiments.fig_5_5.state_action_bounds`)."""
+    from sbrl.envs.octopus_arm import OctopusArmEnv
+
+    low, high = OctopusArmEnv(goals=goals, goal_in_obs=True).state_bounds
+    return tuple(low[-2:]), tuple(high[-2:])
+
+
+def goal_kernel_factor(goals, gamma: float, bounds=None) -> float:
+    """The factor k_g(g1, g2) the goal columns put on the kernel between a sample with the first
+    goal and one with the second, the rest of the two inputs equal: sbrl's RBFKernel of width
+    ``gamma`` on the goals standardised by ``bounds`` (default: the env's, :func:`goal_bounds`).
+    With ``bounds="goals"`` the goals are standardised by their own range, a column where they
+    agree left out (it adds nothing to the distance)."""
+    from sbrl.kernels import RBFKernel
+
+    g = np.asarray(goals, dtype=float)[:2]
+    if bounds == "goals":
+        differ = g.max(axis=0) > g.min(axis=0)
+        g = g[:, differ]
+        bounds = (tuple(g.min(axis=0)), tuple(g.max(axis=0)))
+    elif bounds is None:
+        bounds = goal_bounds(goals)
+    return float(RBFKernel(gamma=gamma, bounds=bounds)(g[:1], g[1:])[0, 0])
+
+
+def goal_kernel_notes(runs) -> str:
+    """The goal kernel's factor between the run's two goals, computed from the code (the
+    env's bounds and sbrl's kernel) and the runs' logged γ_k and goals."""
+    import json
+
+    try:
+        goals = json.loads(runs.param("env.kwargs.goals"))
+        gamma = float(runs.param("fa.gamma"))
+    except (TypeError, ValueError):
+        return ""
+    if len(goals) < 2:
+        return ""
+    (lo, hi), labels = goal_bounds(goals), [f"({x:g}, {y:g})" for x, y in goals[:2]]
+    primary, own = goal_kernel_factor(goals, gamma), goal_kernel_factor(goals, gamma, bounds="goals")
+    return (f"The goal in the input: standardised by the env's bounds (x in [{lo[0]:g}, {hi[0]:g}], "
+            f"y in [{lo[1]:g}, {hi[1]:g}]), the kernel (γ_k = {gamma:g}) between a sample with goal {labels[0]} "
+            f"and one with goal {labels[1]}, the state and action equal, is {primary:.2g} of its value "
+            f"for the same goal: an RV learned for one goal adds almost nothing to Q at the other. "
+            f"Standardised by the two goals' own range instead, the factor would be {own:.2g} (not run).")
+
+
 def per_goal_share(reached: np.ndarray, goal_y: np.ndarray, episodes: slice) -> np.ndarray:
     """(runs, goals): each run's share of the episodes in ``episodes`` with each goal (by its y,
     in increasing order) that reach it; NaN where a run has no such episode."""
@@ -215,8 +269,8 @@ def report(runs):
         f"{OSCILLATION}: " + ", ".join(f"{lab} {after[:, j].mean():.2f}" for j, lab in enumerate(labels)),
         evidence=transfer)]
     paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS) if PAPER_NOTES else None
-    return Rendered(figure=fig, data=data, claims=claims, notes=task_notes(history, arm, n_tasks, goals, final),
-                    paper_notes=paper_notes)
+    notes = "\n\n".join(t for t in (task_notes(history, arm, n_tasks, goals, final), goal_kernel_notes(runs)) if t)
+    return Rendered(figure=fig, data=data, claims=claims, notes=notes, paper_notes=paper_notes)
 
 
 def task_notes(history, arm: str, n_tasks: int, goals, final) -> str:

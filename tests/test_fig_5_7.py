@@ -87,3 +87,16 @@ def test_per_goal_share_counts_each_goal_apart():
     share = per_goal_share(reached, goal_y, slice(0, 10))  # columns: y = -2, then y = 2
     np.testing.assert_allclose(share, [[0.0, 1.0], [0.8, 1.0]])
     assert np.isnan(per_goal_share(reached, goal_y, slice(0, 1))[:, 0]).all()  # no (4, -2) episode yet
+
+
+def test_the_goal_kernel_factor_is_sbrls_kernel_on_the_envs_standardisation():
+    """The two goals differ by 4 in y; the env standardises y in [-8, 8] by √12/16 per unit, so
+    with γ_k = 10 the factor is exp(-10 (4 √12/16)²) = exp(-7.5), not exp(-10 (4/16)²) = 0.54;
+    by the goals' own range (y in [-2, 2]) exp(-10 · 12)."""
+    from experiments.fig_5_7 import goal_bounds, goal_kernel_factor
+
+    goals = [[4, 2], [4, -2]]
+    assert np.allclose(goal_bounds(goals), ((-2, -8), (14, 8)))
+    assert goal_kernel_factor(goals, 10.0) == pytest.approx(np.exp(-7.5), rel=1e-12)
+    assert goal_kernel_factor(goals, 10.0, bounds="goals") == pytest.approx(np.exp(-120.0), rel=1e-9)
+    assert goal_kernel_factor([[4, 2], [4, 2.0]], 10.0) == 1.0
