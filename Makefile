@@ -44,9 +44,10 @@ reproduce-fig-5.6: reproduce-fig-5.5
 reproduce-all: $(addprefix reproduce-,$(FIGURES))
 
 # Paper reports go to reports/ (a figure without paper runs keeps its committed report),
-# smoke reports (PROFILE=smoke) to outputs/smoke-reports/.
+# smoke reports (PROFILE=smoke) to outputs/smoke-reports/; the index (README.md, overview.png)
+# is then rewritten from every figure's claims.csv.
 report: setup
-	$(PY) -m sbrl.report --all --profile $(PROFILE)
+	$(PY) -m sbrl.report --all --index --profile $(PROFILE)
 
 # The MLflow UI on the local store, bound to this machine only.
 mlflow-ui: setup

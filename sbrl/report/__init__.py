@@ -46,7 +46,7 @@ import pandas as pd
 from sbrl import REPO_ROOT
 from sbrl import tracking
 from sbrl.config import PRIMARY  # the reading each report argues for
-from sbrl.report.verdicts import Evidence, Threshold, decide, thresholds  # noqa: F401  (Evidence: re-exported)
+from sbrl.report.verdicts import SEEDS_BOUND, Evidence, Threshold, decide, thresholds  # noqa: F401  (Evidence: re-exported)
 
 log = logging.getLogger(__name__)
 
@@ -687,19 +687,33 @@ def verdict_text(row) -> str:
     """The verdict of a claims.csv row (claims.csv files from before intervals: from ``holds``)."""
     verdict = getattr(row, "verdict", None)
     if isinstance(verdict, str) and verdict:
-        if verdict == "inconclusive" and not pd.isna(getattr(row, "seeds_needed", np.nan)):
-            return f"inconclusive (~{int(row.seeds_needed)} seeds per arm would decide it)"
+        needed = getattr(row, "seeds_needed", np.nan)
+        if verdict == "inconclusive" and not pd.isna(needed):
+            if float(needed) > SEEDS_BOUND:  # the estimate sits within the noise of its threshold
+                return f"inconclusive (more seeds would not decide it: over {SEEDS_BOUND} per arm)"
+            return f"inconclusive (~{int(needed)} seeds per arm would decide it)"
         return verdict
     return _holds_text(None if pd.isna(row.holds) else row.holds)
 
 
-def _claims_table(claims: pd.DataFrame) -> List[str]:
-    lines = ["| claim | dissertation | measured | statistic: value [95% CI] vs threshold | verdict |",
-             "|---|---|---|---|---|"]
+def _claims_table(claims: pd.DataFrame, extra: Optional[pd.DataFrame] = None) -> List[str]:
+    """The claims as a table; with ``extra`` (the same reading's extra-seeds rows) a last column
+    gives each re-run claim's verdict on the extra seeds beside the one on the text's seeds."""
+    if claims.empty:
+        return ["This figure has no measured claim: the text states none that its runs can check, so the report "
+                "shows the data only."]
+    more = {} if extra is None else {r.claim_id: r for r in extra.itertuples(index=False)}
+    head = "| claim | dissertation | measured | statistic: value [95% CI] vs threshold | verdict |"
+    lines = [head + (" with extra seeds |" if more else ""), "|---|---|---|---|---|" + ("---|" if more else "")]
     for row in claims.itertuples(index=False):
         statistic = f"{_cell(row.statistic)}: {interval_text(row)}" if interval_text(row) else ""
-        lines.append(f"| {row.claim_id} | {_cell(row.dissertation)} | {_cell(row.measured)} | {statistic} | "
-                     f"{verdict_text(row)} |")
+        line = (f"| {row.claim_id} | {_cell(row.dissertation)} | {_cell(row.measured)} | {statistic} | "
+                f"{verdict_text(row)} |")
+        if more:
+            e = more.get(row.claim_id)
+            line += (f" **{verdict_text(e)}**: {interval_text(e)} ({int(e.runs)} runs) |" if e is not None
+                     else " — |")
+        lines.append(line)
     return lines
 
 
@@ -734,7 +748,8 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
     if others:
         lines += ["Verdicts under the **primary reading** of the text (`reading=primary`: every ambiguous sentence "
                   "read as argued from the text, conf/reading/); the other readings are below.", ""]
-    lines += _claims_table(primary.claims)
+    extra = claims[claims.extra_seeds.astype(bool)]
+    lines += _claims_table(primary.claims, extra[extra.reading == PRIMARY])
     notes = _claim_notes(primary.claims)
     if notes:
         lines += ["", "## Notes on the claims", ""] + notes
@@ -803,23 +818,35 @@ def _paper_notes_origin(notes: PaperNotes, runs: Runs) -> str:
 
 
 def write_index(out_dir: Union[str, Path, None] = None, scale: Optional[str] = None) -> Path:
-    """``<out_dir>/README.md`` (default ``reports/README.md``): every claim of every figure
-    rendered there, at one scale.
+    """``<out_dir>/README.md`` (default ``reports/README.md``) and ``<out_dir>/overview.png``,
+    from the claims.csv of every figure rendered there, at one scale; the runs are not needed
+    (``python -m sbrl.report --index``).
 
-    ``scale`` defaults to ``paper`` for ``reports/`` or a directory holding a paper report,
-    else ``smoke``; rows of another scale (a stray smoke claims.csv) are left out.
+    The README opens with one row per figure in the dissertation's order (its claims, their
+    verdicts under the primary reading, on extra seeds where run, and why:
+    :mod:`sbrl.report.overview`), then the forest plot of every claim, then every claim under
+    every reading. ``scale`` defaults to ``paper`` for ``reports/`` or a directory holding a
+    paper report, else ``smoke``; rows of another scale (a stray smoke claims.csv) are left out.
     """
+    from sbrl.report import overview
+
     out_dir = Path(REPORTS_DIR if out_dir is None else out_dir)
     if scale is None:
         scale = "paper" if _same_dir(out_dir, REPORTS_DIR) or paper_reports_in(out_dir) else "smoke"
     if scale != "paper" and _same_dir(out_dir, REPORTS_DIR):
         raise OutDirRefused(f"{_shown(REPORTS_DIR)}/README.md lists paper-scale reports only")
-    frames = []
-    for path in sorted(out_dir.glob("*/claims.csv"), key=lambda p: _figure_sort_key(p.parent.name)):
-        frame = pd.read_csv(path)
-        frame = frame[frame["scale"].astype(str) == scale]
-        frame.insert(0, "figure", path.parent.name)
-        frames.append(frame)
+    key = overview.figure_sort_key(overview.dissertation_order())
+    frames: Dict[str, pd.DataFrame] = {}
+    for path in sorted(out_dir.glob("*/claims.csv"), key=lambda p: key(p.parent.name)):
+        raw = pd.read_csv(path)
+        frame = raw[raw["scale"].astype(str) == scale]
+        # a report of another scale is left out; one without claims has no scale column to tell,
+        # its README does
+        if (raw.empty and scale not in _scales_of(path.parent)) or (not raw.empty and frame.empty):
+            continue
+        if "reading" not in frame:  # a claims.csv from before readings existed
+            frame = frame.assign(reading=PRIMARY, primary=True)
+        frames[path.parent.name] = frame
     catalogue = f"[CATALOGUE.md]({_catalogue_link(out_dir)})"
     if scale == "paper":
         lines = ["# Reproduction reports", "",
@@ -827,25 +854,39 @@ def write_index(out_dir: Union[str, Path, None] = None, scale: Optional[str] = N
                  f"C-<figure>-<name>; the figures, their parameters and each claim's definition are in {catalogue}). "
                  "Each figure's folder has its figure, the data it plots and notes on the claims. Regenerate with "
                  "`make report`: a figure is re-rendered from its paper-scale runs only, and one without any keeps "
-                 "its report as committed.", ""]
+                 "its report as committed; this page and overview.png are computed from the figures' claims.csv "
+                 "(`python -m sbrl.report --index`).", ""]
     else:
         lines = [f"# Reproduction reports at {scale} scale", "",
                  f"Every claim of every figure rendered here from {scale} runs (tiny counts, the same code path): "
                  "these verdicts test the harness, not the dissertation; the paper-scale reports are in reports/. "
                  f"Claim ids C-<figure>-<name>, defined in {catalogue}. "
                  f"Regenerate with `make report PROFILE={scale}`.", ""]
-    lines += ["Each claim is checked under the primary reading of the text (bold) and under every "
+    lines += ["## By figure", "",
+              "A claim **holds** when the whole 95% interval of its statistic lies on the claim's side of its "
+              "threshold, **fails** when it lies on the other side, and is **inconclusive** when it straddles it. "
+              "Counts are under the primary reading of the text, on the text's seeds; \"with extra seeds\": the "
+              "claims re-run on more seeds. \"why\": the worst failing claim, else the inconclusive one nearest to "
+              "a verdict, else the holding one nearest to its threshold (extra seeds where run).", ""]
+    lines += overview.summary_lines(frames)
+    picture = overview.write_overview(frames, out_dir / "overview.png", scale)
+    if picture is not None:
+        lines += ["", "![every claim](overview.png)", "",
+                  "Each row is one claim under the primary reading: its statistic (dot) and 95% interval (bar) as the "
+                  "margin to its threshold divided by the claim's scale (the largest of |threshold| and the "
+                  "interval's ends), so that 0 is the threshold and the right side is the claim's; the thin bar "
+                  "below a row is the same claim on extra seeds."]
+    lines += ["", "## Every claim", "",
+              "Each claim is checked under the primary reading of the text (bold) and under every "
               "alternative reading its figure runs (`reading` column; conf/reading/ quotes the sentence).", "",
               "| figure | claim | reading | dissertation | measured | value [95% CI] vs threshold | verdict | scale | "
               "runs |", "|---|---|---|---|---|---|---|---|---|"]
-    for frame in frames:
-        if "reading" not in frame:  # a claims.csv from before readings existed
-            frame = frame.assign(reading=PRIMARY)
+    for figure, frame in frames.items():
         for row in frame.itertuples(index=False):
             reading = f"**{row.reading}**" if row.reading == PRIMARY else f"`{row.reading}`"
             if bool(getattr(row, "extra_seeds", False)):
                 reading += " (extra seeds)"
-            lines.append(f"| [{row.figure}]({row.figure}/README.md) | {row.claim_id} | {reading} | "
+            lines.append(f"| [{figure}]({figure}/README.md) | {row.claim_id} | {reading} | "
                          f"{_cell(row.dissertation)} | {_cell(row.measured)} | {interval_text(row)} | "
                          f"{verdict_text(row)} | {row.scale} | {row.runs} |")
     index = out_dir / "README.md"
@@ -854,14 +895,11 @@ def write_index(out_dir: Union[str, Path, None] = None, scale: Optional[str] = N
     return index
 
 
-def _figure_sort_key(name: str):
-    """Figures and tables in dissertation order (fig-4.3 before table-4.1 before fig-4.6);
-    a report without a number (box2d-practice) after them, by name."""
-    kind, _, number = name.partition("-")
-    parts = number.split(".")
-    if not all(p.isdigit() for p in parts):
-        return (1, [], name)
-    return (0, [int(p) for p in parts], kind)
+def _scales_of(report_dir: Path) -> set:
+    """The scale a report without claims was rendered at, read from its README's Scale line."""
+    readme = Path(report_dir) / "README.md"
+    text = readme.read_text(encoding="utf-8") if readme.exists() else ""
+    return {scale for scale in PROFILES if f"Scale: **{scale}**" in text}
 
 
 def _log_report_run(figure: str, target: Path, runs: Runs, extra: Sequence[str] = ()) -> None:

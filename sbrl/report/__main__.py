@@ -1,5 +1,7 @@
 """``python -m sbrl.report FIGURE [FIGURE ...] [--profile paper|smoke] [--out DIR]``; ``--all``
-renders every figure. Reads MLflow only; see :mod:`sbrl.report`.
+renders every figure. Reads MLflow only; see :mod:`sbrl.report`. ``--index`` rewrites the
+index (README.md and overview.png of the reports directory) from the figures' claims.csv,
+without the runs.
 
 Paper reports (the default) go to reports/; a figure with no FINISHED paper runs is not
 rendered and its committed report stays as it is (one line says so). Smoke reports go to
@@ -15,10 +17,12 @@ from sbrl.report import (
     PROFILES,
     NoRuns,
     OutDirRefused,
+    _shown,
     experiment_modules,
     not_rendered_message,
     output_dir,
     render,
+    write_index,
 )
 
 
@@ -36,14 +40,17 @@ def main(argv=None) -> int:
                         help="render a figure whose primary reading lacks some of the text's runs (the report "
                              "says which); without it such a figure is not rendered and its report stays as it is")
     parser.add_argument("--no-mlflow", action="store_true", help="do not log the report as an MLflow run")
+    parser.add_argument("--index", action="store_true",
+                        help="rewrite the index (README.md, overview.png) of the reports directory from the figures' "
+                             "claims.csv, without the runs (after rendering the figures named, if any)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="[%(name)s][%(levelname)s] %(message)s")
     for noisy in ("mlflow", "alembic", "matplotlib"):
         logging.getLogger(noisy).setLevel(logging.WARNING)
 
     figures = list(args.figures) or (list(experiment_modules()) if args.all else [])
-    if not figures:
-        parser.error("name a figure (e.g. fig-3.1) or pass --all")
+    if not figures and not args.index:
+        parser.error("name a figure (e.g. fig-3.1), pass --all, or --index")
     try:
         out_dir = output_dir(args.profile, args.out)
     except OutDirRefused as err:
@@ -62,6 +69,9 @@ def main(argv=None) -> int:
         except LookupError as err:
             print(f"sbrl.report: error: {err}", file=sys.stderr)
             failed += 1
+    if args.index:
+        index = write_index(out_dir, scale=args.profile)
+        print(f"sbrl.report: wrote {_shown(index)} from the claims.csv in {_shown(out_dir)}/", file=sys.stderr)
     return 1 if failed else 0
 
 

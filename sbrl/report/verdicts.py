@@ -13,7 +13,8 @@ The **threshold** is the claim's, written once in CATALOGUE.md's claim tables (t
 - ``inconclusive``: the interval straddles it. The report then says how many seeds would
   decide it at the observed spread (:attr:`Decision.seeds_needed`): the interval's reach
   from the estimate towards the threshold shrinks as 1/√n, so n' = n (reach / |value −
-  threshold|)².
+  threshold|)². An estimate above :data:`SEEDS_BOUND` seeds per arm reads "more seeds
+  would not decide it": the estimate sits within the noise of the threshold.
 
 Composite claims ("NN does not within 100 minibatches, and does by 200") are decided by
 the smallest of their signed margins (:func:`margins`): each condition's distance to its
@@ -33,6 +34,9 @@ import numpy as np
 
 LEVEL = 0.95
 N_RESAMPLES = 2000
+#: seeds per arm beyond which an inconclusive claim's estimate is not worth running: the
+#: estimate sits so near its threshold that more seeds would not decide it
+SEEDS_BOUND = 200
 VERDICTS = ("holds", "fails", "inconclusive", "undecided")
 _SIDES = {">": np.greater, ">=": np.greater_equal, "<": np.less, "<=": np.less_equal}
 
@@ -50,6 +54,11 @@ class Threshold:
 
     def met(self, x: float) -> bool:
         return bool(_SIDES[self.side](x, self.value))
+
+    def margin(self, x: float) -> float:
+        """The signed distance of ``x`` from the threshold, positive on the claim's side:
+        x − value for ``>``/``>=``, value − x for ``<``/``<=`` (as :func:`margins`)."""
+        return float(x - self.value if self.side in (">", ">=") else self.value - x)
 
     def __str__(self) -> str:
         return f"{self.side} {self.value:g}"
