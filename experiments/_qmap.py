@@ -27,3 +27,16 @@ def run(cfg, run) -> None:
                         "actions_with_rvs": float(sum(n > 0 for n in per_action))})
     run.log_npz("qmap", positions=positions, velocities=velocities, Q=Q, centres=centres, weights=weights,
                 action_values=inputs.action_values[:, 0])
+
+
+#: the axis label of a Q value on mountain car: the reward is −1 per step until the goal
+Q_LABEL = "Q(s, a): discounted return (reward −1 per step)"
+#: the direction of a mountain-car action, by the sign of its force
+DIRECTIONS = {-1.0: "left", 0.0: "no action", 1.0: "right"}
+
+
+def action_name(value: float) -> str:
+    """``left (−1)``, ``no action (0)``, ``right (+1)``: the direction and the force."""
+    value = float(value)
+    force = f"{value:+g}".replace("-", "−") if value else f"{value:g}"
+    return f"{DIRECTIONS[float(np.sign(value))]} ({force})"

@@ -137,35 +137,42 @@ def report(runs):
     n_rv = curves_by_arm(history[history.step > 0], "n_rv")
 
     claim_arms = arms
-    fig, axes = plt.subplots(1, 3, figsize=(18, 4.8), gridspec_kw={"width_ratios": [2, 1.3, 1.2]})
-    ax = axes[0]
+    # a 2 x 2 grid (readable at a page's width): the online and greedy rewards, the RVs, and a
+    # panel for the legend the three share
+    fig, axes = plt.subplots(2, 2, figsize=(8.8, 6.6))
+    (ax_online, ax_greedy), (ax_rv, ax_key) = axes
     for arm in claim_arms:
+        color = COLOR.get(size_of(arm))
         steps, values = online[arm]
-        plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm), color=COLOR.get(size_of(arm)))
-    ax.axhline(1.0, color="k", linestyle=":", linewidth=0.8)
-    ax.set_xlabel("episode")
-    ax.set_ylabel("reward per step / optimum (learning episode)")
-    ax.set_title(f"fig-3.3: boRVM-RL (l = {runs.param('fa.buffer_size')}), chains ({runs.profile}, "
-                 f"{len(runs)} runs, reading {runs.reading}; 95% band)")
-    ax.legend(fontsize=8)
-    k_text = ", ".join(f"{size_of(a)}: {stats[a]['k_neighbour']:.2f}" for a in claim_arms
-                       if stats[a].get("k_neighbour") is not None)
-    for ax, group, title in ((axes[1], claim_arms, f"greedy policy; k(neighbour states) {k_text}"),):
-        for arm in group:
-            steps, values = greedy[arm]
-            plot_band(ax, steps, values / stats[arm]["optimal"], label=_label(arm), color=COLOR.get(size_of(arm)))
-        ax.axhline(almost(), color="k", linestyle=":", linewidth=0.8, label=f"{almost():.0%} of optimum")
+        plot_band(ax_online, steps, values / stats[arm]["optimal"], label=_label(arm), color=color)
+        steps, values = greedy[arm]
+        plot_band(ax_greedy, steps, values / stats[arm]["optimal"], label=_label(arm), color=color)
+        plot_mean_std(ax_rv, *n_rv[arm], label=_label(arm), color=color)
+    # a learning episode that starts near the goal earns more than the optimum's expectation
+    # from a uniform start: the axes end at the optimum (data.csv has every value)
+    ax_online.set_ylim(-0.02, 1.0)
+    ax_online.set_title("(a) learning episodes (cut at the optimum)", fontsize=9)
+    ax_online.set_ylabel("reward per step / optimum")
+    ax_greedy.axhline(almost(), color="k", linestyle=":", linewidth=0.8, label=f"{almost():.0%} of optimum")
+    ax_greedy.set_ylim(-0.02, 1.0)
+    ax_greedy.set_title("(b) greedy policy", fontsize=9)
+    ax_greedy.set_ylabel("reward per step / optimum")
+    ax_rv.set_title("(c) relevance vectors", fontsize=9)
+    ax_rv.set_ylabel("number of RVs (mean ± std)")
+    for ax in (ax_online, ax_greedy, ax_rv):
         ax.set_xlabel("episode")
-        ax.set_ylabel("greedy policy: reward per step / optimum")
-        ax.set_title(title, fontsize=9)
-        ax.set_ylim(-0.05, 1.1)
-        ax.legend(fontsize=8)
-    ax = axes[2]
-    for arm in claim_arms:
-        plot_mean_std(ax, *n_rv[arm], label=_label(arm), color=COLOR.get(size_of(arm)))
-    ax.set_xlabel("episode")
-    ax.set_ylabel("number of RVs (mean ± std)")
-    ax.legend(fontsize=8)
+        ax.tick_params(labelsize=8)
+    ax_key.axis("off")
+    handles, labels = ax_greedy.get_legend_handles_labels()
+    ax_key.legend(handles, labels, loc="upper left", fontsize=9, frameon=False,
+                  title="chain (the dissertation's size)", title_fontsize=9)
+    k_lines = [f"{size_of(a)} states: {stats[a]['k_neighbour']:.2f}" for a in claim_arms
+               if stats[a].get("k_neighbour") is not None]
+    if k_lines:
+        ax_key.text(0.0, 0.32, "kernel between neighbouring states\n" + "\n".join(k_lines), fontsize=8.5,
+                    va="top", transform=ax_key.transAxes)
+    fig.suptitle(f"fig-3.3: boRVM-RL (l = {runs.param('fa.buffer_size')}) on chains ({runs.profile}, {len(runs)} runs, "
+                 f"reading {runs.reading}; mean, 95% band)", fontsize=10)
     fig.tight_layout()
     return Rendered(figure=fig, data=tidy_data(history), claims=_claims(stats), notes=_notes(stats, runs),
                     paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS,

@@ -26,7 +26,6 @@ PAPER_NOTES = """\
   about 20 RVs, nearer the dissertation's count.
 """
 run = _qmap.run  # the job: Q on a grid from fig-4.3's agent
-ACTION_NAMES = {-1.0: "left (-1)", 0.0: "no action (0)", 1.0: "right (+1)"}
 #: the dissertation's agent keeps 12 RVs (§4.3, p. 62); "about a dozen": a mean count
 #: within a factor FACTOR of DOZEN
 DOZEN, FACTOR = 12.0, 2.0
@@ -44,24 +43,31 @@ def dozen_margin(mean_rv: float) -> float:
 def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
+    from matplotlib.ticker import MaxNLocator
 
     from sbrl.report import Claim, Evidence, PaperNotes, Rendered
     from sbrl.report.verdicts import margins
 
     first = runs.frame.iloc[0]
     q = runs.npz(first.run_id, "qmap")
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), sharey=True)
+    # one colour scale for the three actions, so that their surfaces compare; one colorbar
+    low, high = float(q["Q"].min()), float(q["Q"].max())
+    levels = np.linspace(low, high if high > low else low + 1.0, 21)  # (a flat Q: one colour)
+    fig, axes = plt.subplots(1, 3, figsize=(9.2, 3.9), sharey=True, layout="constrained")
     for k, ax in enumerate(axes):
         a = float(q["action_values"][k])
-        cs = ax.contourf(q["positions"], q["velocities"], q["Q"][k], levels=20, cmap="viridis")
-        fig.colorbar(cs, ax=ax)
+        cs = ax.contourf(q["positions"], q["velocities"], q["Q"][k], levels=levels, cmap="viridis")
         mine = np.isclose(q["centres"][:, -1], a) if len(q["centres"]) else np.zeros(0, bool)
-        ax.scatter(q["centres"][mine, 0], q["centres"][mine, 1], color="white", edgecolor="k", s=45)
-        ax.set_title(f"({'abc'[k]}) {ACTION_NAMES.get(a, a)}: {int(mine.sum())} RVs")
+        ax.scatter(q["centres"][mine, 0], q["centres"][mine, 1], color="white", edgecolor="k", s=22, linewidth=0.7)
+        ax.set_title(f"({'abc'[k]}) {_qmap.action_name(a)}: {int(mine.sum())} RVs", fontsize=9)
         ax.set_xlabel("position")
+        ax.tick_params(labelsize=8)
     axes[0].set_ylabel("velocity")
-    fig.suptitle(f"fig-4.8: Q(s, a) of RVM-RL on mountain car with its RVs (seed {first.seed}, {runs.profile})")
-    fig.tight_layout()
+    fig.suptitle(f"fig-4.8: Q(s, a) of RVM-RL on mountain car with its RVs (white); seed {first.seed}, the first of "
+                 f"{runs.frame.seed.nunique()} ({runs.profile})", fontsize=10)
+    bar = fig.colorbar(cs, ax=list(axes), fraction=0.03, pad=0.01, ticks=MaxNLocator(6))
+    bar.set_label(_qmap.Q_LABEL, fontsize=8)
+    bar.ax.tick_params(labelsize=8)
 
     cols = sorted(c for c in runs.frame.columns if c.startswith("metrics.n_rv")) + ["metrics.actions_with_rvs"]
     data = runs.frame[["seed", *cols]].rename(columns=lambda c: c.replace("metrics.", ""))

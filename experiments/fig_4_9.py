@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from experiments import _qmap
 from experiments._qmap import run  # noqa: F401  (the job: Q on a grid from fig-4.3's agent)
 
 CLAIMS = ()
@@ -22,21 +23,46 @@ def report(runs):
 
     from sbrl.report import Rendered
 
-    rows = []
-    first = runs.frame.iloc[0]
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for r in runs.frame.to_dict("records"):
+    records = runs.frame.sort_values("seed").to_dict("records")
+    n = len(records)
+    ncols = min(5, n)
+    nrows = -(-n // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(1.8 * ncols + 1.4, 1.75 * nrows + 0.9), sharex=True,
+                             sharey=True, squeeze=False, layout="constrained")
+    rows, actions, mesh = [], None, None
+    for ax, r in zip(axes.flat, records):
         q = runs.npz(r["run_id"], "qmap")
+        actions = q["action_values"]
         greedy = q["Q"].argmax(axis=0)
-        shares = np.bincount(greedy.ravel(), minlength=3) / greedy.size
-        rows.append({"seed": r["seed"], **{f"share_action_{int(a)}": s for a, s in zip(q["action_values"], shares)}})
-        if r["run_id"] == first.run_id:
-            mesh = ax.pcolormesh(q["positions"], q["velocities"], greedy,
-                                 cmap=ListedColormap(["tab:red", "lightgrey", "tab:blue"]), vmin=-0.5, vmax=2.5)
-            bar = fig.colorbar(mesh, ax=ax, ticks=[0, 1, 2])
-            bar.ax.set_yticklabels([f"{a:+.0f}" for a in q["action_values"]])
-    ax.set_xlabel("position")
-    ax.set_ylabel("velocity")
-    ax.set_title(f"fig-4.9: greedy action of RVM-RL (seed {first.seed}, {runs.profile})")
-    fig.tight_layout()
-    return Rendered(figure=fig, data=pd.DataFrame(rows), claims=[])
+        shares = np.bincount(greedy.ravel(), minlength=len(actions)) / greedy.size
+        rows.append({"seed": r["seed"], **{f"share_action_{a:g}": s for a, s in zip(actions, shares)}})
+        colors = ListedColormap(["tab:red", "lightgrey", "tab:blue"][:len(actions)])
+        mesh = ax.pcolormesh(q["positions"], q["velocities"], greedy, cmap=colors, vmin=-0.5,
+                             vmax=len(actions) - 0.5)
+        ax.set_title(f"seed {r['seed']}", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[n:]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("position", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("velocity", fontsize=8)
+    bar = fig.colorbar(mesh, ax=list(axes.flat), ticks=range(len(actions)), fraction=0.04, pad=0.02)
+    bar.ax.set_yticklabels([_qmap.action_name(a) for a in actions], fontsize=8)
+    bar.set_label("greedy action (force)", fontsize=8)
+    fig.suptitle(f"fig-4.9: the greedy action of RVM-RL's final Q on mountain car, every seed ({runs.profile})",
+                 fontsize=10)
+    data = pd.DataFrame(rows)
+    return Rendered(figure=fig, data=data, claims=[], notes=share_notes(data, actions))
+
+
+def share_notes(data, actions) -> str:
+    """The share of the state grid each action governs: mean over the seeds and its range."""
+    if data.empty:
+        return ""
+    parts = []
+    for a in actions:
+        share = data[f"share_action_{a:g}"]
+        parts.append(f"{_qmap.action_name(a)} {share.mean():.0%} (seeds {share.min():.0%}–{share.max():.0%})")
+    return (f"Share of the state grid where each action is greedy, mean over the {len(data)} seeds: "
+            + ", ".join(parts) + ". The text states no claim for this figure that its runs can check.")

@@ -27,6 +27,7 @@ Claims (thresholds in CATALOGUE.md):
 from __future__ import annotations
 
 import logging
+import inspect
 import warnings
 from typing import Optional
 
@@ -37,6 +38,7 @@ from tqdm import tqdm
 
 from experiments._rl import build_fa, build_heuristics, run_minibatch_job
 from experiments.fig_4_3 import COLORS as COLORS_4, FIT_KEYS, LABELS as LABELS_4, minibatch_xlabel, plot_iqm
+from sbrl.fa.target import KernelExpansion
 
 log = logging.getLogger(__name__)
 
@@ -50,6 +52,9 @@ TOL = 0.1    # "converges to good performance": within 10% of the worse arm's fi
 START = 5    # minibatches: "the starting points of the curves" are minibatches 1 .. START
 MAX_LISTED_DIMS = 8  # practice_summary lists each state dimension's diagnostics up to this many
 RV_RANGE = (12, 18)  # "10 repetitions ... different numbers of RVs, ranging from 12 to 18"
+#: the weight magnitude above which a basis counts as active (section 6.4's "weights greater than
+#: 1.0 × 10⁻⁵ in magnitude"): the default of the target FA's n_active, which the job logs
+ACTIVE = inspect.signature(KernelExpansion.n_active).parameters["threshold"].default
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
 PAPER_NOTES_RUNS = ("the 50 paper runs (4 arms × 10 seeds, and fRVM-RL's 10 under practice_velocity_env) of "
@@ -252,7 +257,7 @@ def practice_summary(runs, arm: str = "frvm", label: Optional[str] = None) -> st
                     f"{100 * basis_in.mean():.1f}% (a basis outside them is a feature of states the agent never visits).")
     active = col("final_n_active_rv")
     if active is not None:
-        rows.append(f"- Active bases (|w| > 1e-5) after RL: {active.mean():.1f} of {n_basis.mean():.1f} "
+        rows.append(f"- Active bases (|w| > {ACTIVE:g}) after RL: {active.mean():.1f} of {n_basis.mean():.1f} "
                     f"(runs {active.min():.0f}–{active.max():.0f}).")
     return "\n".join(rows)
 
@@ -324,7 +329,7 @@ def plot_bases(ax, history) -> None:
         if arm in n_rv:
             plot_band(ax, *n_rv[arm], label=LABELS[arm], color=COLORS[arm])
     if "frvm" in active:
-        plot_band(ax, *active["frvm"], label=f"{LABELS['frvm']}: active |w| > 1e-5", color=COLORS["frvm"])
+        plot_band(ax, *active["frvm"], label=f"{LABELS['frvm']}: active |w| > {ACTIVE:g}", color=COLORS["frvm"])
     if "frvm" in n_rv:
         steps, values = n_rv["frvm"]
         ax.plot(steps, values.mean(axis=0), color=COLORS["frvm"], linestyle=":", label=f"{LABELS['frvm']}: basis")

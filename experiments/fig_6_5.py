@@ -33,6 +33,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
+from experiments.fig_6_3 import ACTIVE
 from experiments.fig_6_3 import run  # noqa: F401  (the job: practice + fRVM-RL)
 
 CLAIMS = ("C-6.5-more-rvs", "C-6.5-fewer-active", "C-6.5-random-more")
@@ -129,25 +130,27 @@ def report(runs):
 
     history = runs.metric_history(["mean_reward", "diverged"])
     values = per_run(runs, history)
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), sharey=False)
+    fig, axes = plt.subplots(1, 3, figsize=(10, 4.2), sharey=False)
     rows = []
     for ax, option in zip(axes, OPTIONS):
         gammas = sorted(g for o, g in values if o == option)
         if not gammas:
-            ax.set_title(f"{LABELS[option]}: no runs", fontsize=10)
+            ax.set_title(f"{LABELS[option]}: no runs", fontsize=9)
             continue
         mean = {k: np.array([values[(option, g)][k].mean() for g in gammas]) for k in ("basis", "active", "area")}
         ax.plot(gammas, mean["area"], "o-", color="tab:blue", label="area under the reward curve")
         ax.set_xscale("log")
-        ax.set_xlabel("γ_k")
-        ax.set_ylabel("mean area under the reward curve", color="tab:blue")
+        ax.set_xlabel(r"kernel parameter $\gamma_k$", fontsize=9)
+        ax.set_ylabel("mean area under the reward curve", color="tab:blue", fontsize=8.5)
+        ax.tick_params(labelsize=8)
         ax.set_ylim(bottom=0)
         twin = ax.twinx()
         twin.plot(gammas, mean["basis"], "-.", marker="s", color="tab:green", label="bases after practice")
-        twin.plot(gammas, mean["active"], "--", marker="^", color="tab:red", label="active bases after RL (|w| > 1e-5)")
-        twin.set_ylabel("number of bases")
+        twin.plot(gammas, mean["active"], "--", marker="^", color="tab:red", label=f"active bases after RL (|w| > {ACTIVE:g})")
+        twin.set_ylabel("number of bases", fontsize=8.5)
+        twin.tick_params(labelsize=8)
         twin.set_ylim(bottom=0)
-        ax.set_title(LABELS[option], fontsize=10)
+        ax.set_title(LABELS[option], fontsize=9)
         lines = ax.get_legend_handles_labels()[0] + twin.get_legend_handles_labels()[0]
         for g in gammas:
             v = values[(option, g)]
@@ -155,9 +158,9 @@ def report(runs):
                      for i, (b, a, s) in enumerate(zip(v["basis"], v["active"], v["area"]))]
     if rows:
         fig.legend(lines, [h.get_label() for h in lines], fontsize=8, loc="lower center", ncol=3)
-    fig.suptitle(f"fig-6.5: γ_k and the practice options, pole balancing ({runs.profile}, {len(runs)} runs); "
+    fig.suptitle(f"fig-6.5: " r"$\gamma_k$" f" and the practice options, pole balancing ({runs.profile}, {len(runs)} runs); "
                  f"means over runs", fontsize=10)
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     data = pd.DataFrame(rows)
     paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
     return Rendered(figure=fig, data=data, claims=claims(values), notes=notes(runs, history, data),
@@ -230,7 +233,7 @@ def claims(values) -> list:
             "; ".join(f"{LABELS[o]}: " + ", ".join(f"{values[(o, g)]['active'].mean():.1f}" for g in grid(o))
                       for o in dyn),
             evidence=Evidence(statistic="for each dynamics option, Spearman's rank correlation between γ_k and the mean "
-                                        "active bases (|w| > 1e-5) after RL; the larger over the two",
+                                        f"active bases (|w| > {ACTIVE:g}) after RL; the larger over the two",
                               samples=tuple(values[k]["active"] for k in keys), fn=fewer)))
     else:
         out.append(Claim("C-6.5-fewer-active", "with dynamic sampling the active RVs fall as γ_k grows",

@@ -193,7 +193,9 @@ def test_paper_runs_are_used_when_both_exist(smoke_store, dirs, tmp_path, monkey
     if "| reading |" not in old_index:  # (figure, claim, dissertation, measured, verdict, scale, runs)
         old_rows = [" | ".join((p := r.split(" | "))[:2] + ["**primary**"] + p[2:4] + [""] + p[4:]) for r in old_rows]
     assert old_rows and all(r in index.splitlines() for r in old_rows)
-    unchanged = {k: v for k, v in before.items() if k.parts[0] not in (FIGURE, "README.md")}
+    # (the index, README.md and overview.png, is rewritten from every figure's claims.csv)
+    assert snapshot(reports)[Path("overview.png")] != before[Path("overview.png")]
+    unchanged = {k: v for k, v in before.items() if k.parts[0] not in (FIGURE, "README.md", "overview.png")}
     assert {k: v for k, v in snapshot(reports).items() if k in unchanged} == unchanged
 
     # the smoke runs still render, as smoke, to the smoke directory
