@@ -10,8 +10,8 @@ PY     := $(VENV)/bin/python
 PROFILE ?= paper
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
 PORT   ?= 5000
-# Figures in dissertation order; each has conf/experiment/<id with _>.yaml.
-FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 table-4.1 fig-4.6 fig-4.7 fig-4.8 fig-4.9 fig-5.2 fig-5.5 fig-5.6 fig-5.7 fig-6.2 fig-6.3 fig-6.4 fig-6.5 table-6.1 box2d-practice
+# Figures in dissertation order (CATALOGUE.md's); each has conf/experiment/<id with _>.yaml.
+FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 fig-4.6 fig-4.7 table-4.1 fig-4.8 fig-4.9 fig-5.2 fig-5.5 fig-5.6 fig-5.7 fig-6.2 fig-6.3 fig-6.4 box2d-practice fig-6.5 table-6.1
 
 SWEEP = $(PY) -m sbrl -m hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS) profile=$(PROFILE)
 experiment_of = $(subst .,_,$(subst -,_,$(1)))
