@@ -267,11 +267,15 @@ def logged_constant(history, key: str) -> Optional[float]:
     return None if rows.empty else float(rows["value"].mean())
 
 
+#: the rewards of the chain (fig-3.3) and the marble (fig-3.4): every step earns between these
+REWARD_RANGE = (0.0, 1.0)
+
+
 def final_q_range(runs, key: str) -> Dict[str, Dict[str, float]]:
     """Per arm, how far the final Q (array ``key`` of each run's ``final.npz``: ``q`` on every
     chain state, ``q_starts`` at the marble's start states) leaves the range any policy's
-    values can take, [0, 1/(1 − discount)] for rewards in [0, 1] (the chain's, the
-    marble's): ``max_abs`` the median over runs of max |Q|, ``outside`` the share of runs
+    values can take, :data:`REWARD_RANGE` / (1 − discount) (the chain's, the marble's
+    rewards): ``max_abs`` the median over runs of max |Q|, ``outside`` the share of runs
     with a Q more than 1% of the bound outside it, ``bound``, and ``rv`` the
     :func:`final_rv_geometry` of the arm. A diverged TD fit shows here, where the greedy
     reward alone cannot say why a run fails."""
@@ -281,7 +285,7 @@ def final_q_range(runs, key: str) -> Dict[str, Dict[str, float]]:
         frame = runs.of_arm(arm)
         episodes = history[(history.arm == arm) & (history.value > 0)].value
         discount = float(frame["params.agent.discount"].iloc[0])
-        bound = 1.0 / (1.0 - discount)
+        low, bound = (r / (1.0 - discount) for r in REWARD_RANGE)
         lo, hi = [], []
         for run_id in frame["run_id"]:
             q = np.asarray(runs.npz(run_id, "final")[key], dtype=float)
@@ -289,7 +293,7 @@ def final_q_range(runs, key: str) -> Dict[str, Dict[str, float]]:
             hi.append(q.max())
         lo, hi = np.array(lo), np.array(hi)
         outside = (lo < -0.01 * bound) | (hi > 1.01 * bound)
-        out[arm] = {"bound": bound, "max_abs": float(np.median(np.maximum(np.abs(lo), np.abs(hi)))),
+        out[arm] = {"low": low, "bound": bound, "max_abs": float(np.median(np.maximum(np.abs(lo), np.abs(hi)))),
                     "outside": float(outside.mean()), "runs": int(len(lo)), "rv": final_rv_geometry(runs, arm),
                     "diverged": sorted(int(e) for e in episodes)}
     return out
@@ -331,10 +335,10 @@ def q_range_rows(qr: Dict[str, Dict[str, float]], label) -> list:
     for arm, r in qr.items():
         g = r.get("rv")
         d = r.get("diverged", [])
-        rows.append(f"| {label(arm)} | [0, {r['bound']:.0f}] | {r['max_abs']:.3g} | "
+        rows.append(f"| {label(arm)} | [{r.get('low', 0.0):.0f}, {r['bound']:.0f}] | {r['max_abs']:.3g} | "
                     f"{r['outside']:.0%} of {r['runs']} | "
                     + (f"{g['k_rv']:.3f} | {g['w_max']:.3g} |" if g else "– | – |")
-                    + (f" {len(d)} ({', '.join(map(str, d))}) |" if d else " 0 |"))
+                    + (f" {len(d)} ({', '.join(map(str, d))}) |" if d else f" {len(d)} |"))
     return rows
 
 

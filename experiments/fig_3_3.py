@@ -259,8 +259,21 @@ def _claims(stats):
     return claims
 
 
+def rewarded_states(n: int) -> int:
+    """How many states of the n-state chain earn a reward (sbrl.envs.chain's R(s, a))."""
+    from sbrl.envs.chain import ChainEnv
+
+    env = ChainEnv(n_states=n)
+    return sum(env.reward(s, 0) > 0 for s in range(-env.b, env.b + 1))
+
+
 def _notes(stats, runs):
+    import json
+
     from sbrl.report import counted
+    from sbrl.report.notes import hand_written
+
+    from experiments._online import REWARD_RANGE
 
     claim_rvs = [stats[a]["late_rv"] for a in ARMS if a in stats]
     rv_range = (f"while the late mean #RV of the claim arms lies between {min(claim_rvs):.1f} and "
@@ -268,15 +281,20 @@ def _notes(stats, runs):
     episodes, steps = runs.param("agent.n_episodes"), runs.param("agent.steps_per_episode")
     claim_gamma = "/".join(sorted({runs.param("fa.gamma", a) for a in ARMS if a in runs.arms})) or "?"
     bounds = runs.param("fa.bounds", default="None")
-    scaling = ("each chain's own bounds (a width relative to the chain)" if bounds in ("None", "null")
-               else f"the bounds {bounds} (a width fixed in states, as on the 21-state chain)")
+    if bounds in ("None", "null"):
+        scaling = "each chain's own bounds (a width relative to the chain)"
+    else:
+        (low, *_), (high, *_) = json.loads(bounds)
+        scaling = f"the bounds {bounds} (a width fixed in states, as on the {high - low + 1:g}-state chain)"
+    arms = sorted(stats, key=size_of)
+    sizes = [size_of(a) for a in arms]
     rows = ["## Per arm (last-window statistics, relative to the optimum)", "",
-            f"The arms n11–n101 use γ_k = {claim_gamma} on inputs standardised by {scaling}; "
-            "k(neighbour states) is the kernel between neighbouring states under that scaling.", "",
+            f"The arms {arms[0]}–{arms[-1]} use γ_k = {claim_gamma} on inputs standardised by {scaling}; "
+            "k(neighbour states) is the kernel between neighbouring states under that scaling." if arms else "", "",
             "| arm | states | k(neighbour states) | optimum (reward/step) | greedy (mean, worst run) "
             "| late greedy evaluations almost optimal | online (mean ± within-run std) | #RV |",
             "|---|---|---|---|---|---|---|---|"]
-    for arm in sorted(stats, key=size_of):
+    for arm in arms:
         s = stats[arm]
         g = s["greedy"]
         rows.append(f"| {arm} | {size_of(arm)} | "
@@ -285,45 +303,59 @@ def _notes(stats, runs):
                     + (f"{g['mean']:.3f}, {g['min_run']:.3f}" if g else "–")
                     + f" | {_pct(s['share_almost'])}"
                     + f" | {s['online']['mean']:.3f} ± {s['online']['within']:.3f} | {s['late_rv']:.1f} |")
+    r_low, r_high = REWARD_RANGE
     rows += ["", f"A greedy evaluation is almost optimal at >= {almost():.0%} of the optimum; the share is over the "
              "late evaluations of all runs. A size that fails with a high share oscillates around the optimal policy; "
              "with a low share it is stuck away from it.",
              "", "Under the primary reading the width is fixed in states (the same k(neighbour states) at every size); "
              "under `chain_kernel_relative` one γ_k on inputs standardised by each chain's bounds is one width "
-             "relative to the chain: narrow in states on the short chains (near tabular at 11 states) and broad on "
+             f"relative to the chain: narrow in states on the short chains (near tabular at {min(sizes, default=0)} "
+             "states) and broad on "
              f"the long ones{' (' + rv_range.removeprefix('while ') + ')' if rv_range else ''}.",
              "", "## Final Q against the feasible range", "",
-             *q_range_rows({a: stats[a]["q_range"] for a in sorted(stats, key=size_of)
-                            if stats[a].get("q_range")}, str),
-             "", "Rewards are 0 or 1, so every policy's Q lies in [0, 1/(1 − γ)]. A final Q far outside it is a "
+             *q_range_rows({a: stats[a]["q_range"] for a in arms if stats[a].get("q_range")}, str),
+             "", f"Rewards are {r_low:g} or {r_high:g}, so every policy's Q lies in [{r_low:g}/(1 − γ), "
+             f"{r_high:g}/(1 − γ)]. A final Q far outside it is a "
              "diverged TD fit: the kernel of a long chain is broad in states (k(neighbour states) above), "
              "s and s' have nearly the same features, and fitting y = r + γ Q(s', a') at s exactly (β from the "
              "stored samples, whose refreshed targets the model already fits) takes large weights on nearly "
              "collinear RVs (the last two columns: max kernel value between two RVs of the final model, max weight).",
              "", "## Protocol and choices", "",
-             "- Sizes: the env has 2b + 1 states, so 10, 20, 40, 100 are run as 11, 21, 41, 101 (b = 5, 10, 20, 50). "
-             "For b < 10 only s = 0 is rewarded.",
+             "- Sizes: the env has 2b + 1 states, so the dissertation's "
+             + ", ".join(f"{PAPER_SIZE.get(n, '?')}" for n in sizes) + " are run as "
+             + ", ".join(f"{n} (b = {(n - 1) // 2})" for n in sizes) + "; the rewarded states, R(s, a) = "
+             f"{r_high:g} for |s| < b/10: " + ", ".join(f"{rewarded_states(n)} of {n}" for n in sizes) + ".",
              "- Absorbing ends (the dissertation's equation, the env default): the optimum from a uniform start "
-             f"is below 1, hence the curves relative to the DP optimum over {steps}-step episodes.",
+             f"is below {r_high:g} per step, hence the curves relative to the DP optimum over {steps}-step episodes.",
              f"- {episodes} episodes of {steps} steps per run. Each episode starts from a uniform random state (the "
              f"env's start distribution); ε decays per episode from {runs.param('exploration.start')} to "
              f"{runs.param('exploration.end')} over the {runs.param('exploration.steps')} episodes.",
              f"- boRVM l = {runs.param('fa.buffer_size')}, RBF γ_k = {claim_gamma} on (state index, action) "
              f"standardised by {scaling} (sbrl.kernels; pilots in conf/experiment/fig_3_3.yaml).",
-             "- β from the stored samples only (RVs and buffer; `fa.beta_memory=0`, the orvm_rl default): eq. 2.14 "
-             "on the oRVM's Φ. See below for why not the pooled estimate the OnlineRVM uses for regression.",
+             f"- β from the stored samples only (RVs and buffer; `fa.beta_memory={runs.param('fa.beta_memory')}`, "
+             "the orvm_rl default): eq. 2.14 on the oRVM's Φ. See below for why not the pooled estimate the "
+             "OnlineRVM uses for regression.",
              "- Greedy evaluation: exact (transition table), from every state, every "
              f"{counted(runs.param('agent.eval_every'), 'episode').removeprefix('1 ')}.",
-             "", "## Why β comes from the stored samples (pilot runs, not the runs of this report)", "",
-             "- For fixed regression targets (fig-3.1) the OnlineRVM pools the residuals of every forgotten sample into "
-             "β. Under Algorithm 1 that estimate collapses: when the agent first reaches the goal the TD targets "
-             "there grow fast (max Q at the goal 1 → 15–18 within an episode), the stale residuals of forgotten "
-             "samples keep β low for the rest of the run (≈ 4000 → 3), and with the refreshed RV targets the low-β "
-             "model prunes its RVs; with no RV left Q ≡ 0 and the refreshed targets are 0.",
-             "- Pilot, 21 states, seed 0, 100 episodes (ε 1 → 0.01 over the 100; γ_k = 100): pooled β (`fa.beta_memory=null`) "
-             "0 RVs for most of the run, greedy 0.001–0.05 of 0.896; a 100- or 1000-sample memory of forgotten residuals, "
-             "the same; stored samples only: greedy 0.896 (optimal) at episodes 10–70, then oscillating. Earlier pilots: "
-             "without the RV-target refresh (`agent.refresh_targets=false`) or with a fixed β = 100 "
-             "(`fa.fit_beta=false fa.beta_init=100`) the chain also learns.",
-             "- The chain's absorbing ends add long zero-reward stretches at one input."]
+             "", "## Why β comes from the stored samples", "",
+             hand_written(PILOT_NOTES, PILOT_NOTES_ABOUT)]
     return "\n".join(rows)
+
+
+#: what the pilot runs behind ``fa.beta_memory=0`` showed (they are not the runs of a report)
+PILOT_NOTES_ABOUT = "the pilot runs of 2026-12-12 behind `fa.beta_memory=0`"
+PILOT_NOTES = """\
+- For fixed regression targets (fig-3.1) the OnlineRVM pools the residuals of every forgotten
+  sample into β. Under Algorithm 1 that estimate collapses: when the agent first reaches the
+  goal the TD targets there grow fast (max Q at the goal 1 → 15–18 within an episode), the
+  stale residuals of forgotten samples keep β low for the rest of the run (≈ 4000 → 3), and
+  with the refreshed RV targets the low-β model prunes its RVs; with no RV left Q ≡ 0 and the
+  refreshed targets are 0.
+- Pilot, 21 states, seed 0, 100 episodes (ε 1 → 0.01 over the 100; γ_k = 100): pooled β
+  (`fa.beta_memory=null`) 0 RVs for most of the run, greedy 0.001–0.05 of 0.896; a 100- or
+  1000-sample memory of forgotten residuals, the same; stored samples only: greedy 0.896
+  (optimal) at episodes 10–70, then oscillating. Earlier pilots: without the RV-target
+  refresh (`agent.refresh_targets=false`) or with a fixed β = 100
+  (`fa.fit_beta=false fa.beta_init=100`) the chain also learns.
+- The chain's absorbing ends add long zero-reward stretches at one input.
+"""

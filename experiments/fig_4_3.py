@@ -16,7 +16,10 @@ from __future__ import annotations
 import numpy as np
 
 from experiments._rl import run_minibatch_job
+from experiments.table_4_1 import PAPER as TABLE_4_1
 
+#: the mean RV count of the dissertation's mountain-car RVM-RL agents (Table 4.1)
+PAPER_RVS = TABLE_4_1["RVM"][0]
 CLAIMS = ("C-4.3-rvm-fewest-steps", "C-4.3-nn-oscillates", "C-4.3-gptd-stable-slower")
 LABELS = {"rvm": "RVM-RL", "nn": "NN (fitted Q)", "gptd": "GPTD"}
 COLORS = {"rvm": "tab:blue", "nn": "tab:orange", "gptd": "tab:green"}
@@ -205,7 +208,7 @@ def protocol_notes(runs, curves, arms, history) -> str:
             f"{bases[a][1][:, -1].max():.0f})" for a in arms if a in bases]
     if ends:
         rows.append(f"- Bases at the end of the run (RVs of the target FA, GPTD's dictionary; mean over runs): "
-                    f"{'; '.join(ends)}. The dissertation's RVM-RL keeps 11.5 RVs on average (Table 4.1).")
+                    f"{'; '.join(ends)}. The dissertation's RVM-RL keeps {PAPER_RVS:g} RVs on average (Table 4.1).")
     if accepted is not None:
         rows.append(filter_notes(accepted))
     fits = fit_notes(history)

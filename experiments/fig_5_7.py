@@ -173,6 +173,18 @@ def goal_kernel_factor(goals, gamma: float, bounds=None) -> float:
     return float(RBFKernel(gamma=gamma, bounds=bounds)(g[:1], g[1:])[0, 0])
 
 
+def goal_names(runs):
+    """y → "(x, y)", the goal a run's logged ``goal_y`` stands for (the goals of the runs' env
+    config; x as "x" if the config is not logged)."""
+    import json
+
+    try:
+        by_y = {float(y): float(x) for x, y in json.loads(runs.param("env.kwargs.goals"))}
+    except (TypeError, ValueError):
+        by_y = {}
+    return lambda y: f"({by_y[float(y)]:g}, {float(y):g})" if float(y) in by_y else f"(x, {float(y):g})"
+
+
 def goal_kernel_notes(runs) -> str:
     """The goal kernel's factor between the run's two goals, computed from the code (the
     env's bounds and sbrl's kernel) and the runs' logged γ_k and goals."""
@@ -222,13 +234,14 @@ def report(runs):
     reached = per_run(history, arm, "reached_goal")
     goal_y = per_run(history, arm, "goal_y")
     n_runs, n_ep = reward.shape
+    goal_name = goal_names(runs)
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
     for i in range(1, n_tasks + 1):
         v = per_run(history, arm, f"task{i}_total_reward")
         if v.size:
             x = np.arange(1, v.shape[1] + 1)
             goal = per_run(history, arm, f"task{i}_goal_y")
-            name = f"task {i}, goal (4, {goal[0, 0]:g})" if goal.size else f"task {i}"
+            name = f"task {i}, goal {goal_name(goal[0, 0])}" if goal.size else f"task {i}"
             axes[0].plot(x, v.mean(axis=0), color=TASK_COLORS[i - 1], label=f"{name}: mean")
             axes[0].fill_between(x, v.min(axis=0), v.max(axis=0), color=TASK_COLORS[i - 1], alpha=0.12, linewidth=0)
     axes[0].set_title("the single-goal tasks (the RVs' source)", fontsize=9)
@@ -242,14 +255,15 @@ def report(runs):
     for j, y in enumerate(goals):
         mask = goal_y[0] == y
         axes[2].plot(x[mask], reached[:, mask].mean(axis=0), marker=".", linewidth=0.8,
-                     label=f"goal (4, {y:g}): share of runs reaching it")
+                     label=f"goal {goal_name(y)}: share of runs reaching it")
     axes[2].set_ylim(-0.05, 1.05)
     axes[2].set_title("alternating goals: runs reaching the episode's goal", fontsize=9)
     for ax, ylabel in zip(axes, ("total reward", "total reward", "share of runs")):
         ax.set_xlabel("episode")
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
-    fig.suptitle(f"fig-5.7: octopus arm, goal alternating (4, 2) / (4, -2) ({runs.profile}, {n_runs} runs)",
+    fig.suptitle(f"fig-5.7: octopus arm, goal alternating {' / '.join(goal_name(y) for y in goals)} "
+                 f"({runs.profile}, {n_runs} runs)",
                  fontsize=10)
     fig.tight_layout()
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
@@ -261,7 +275,7 @@ def report(runs):
     transfer = Evidence(
         statistic=f"each run's smaller share, over the two goals, of its last {w} episodes with that goal that "
                   "reach it; mean over runs", samples=(both,), fn=lambda s: s.mean())
-    labels = [f"(4, {y:g})" for y in goals]
+    labels = [goal_name(y) for y in goals]
     claims = [Claim(
         "C-5.7-transfer", "after about 20 episodes of oscillation the policy reaches both goals",
         f"last {w} episodes: {both.mean():.2f} reach the goal for the worse goal of each run ("
@@ -269,13 +283,17 @@ def report(runs):
         f"{OSCILLATION}: " + ", ".join(f"{lab} {after[:, j].mean():.2f}" for j, lab in enumerate(labels)),
         evidence=transfer)]
     paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS) if PAPER_NOTES else None
-    notes = "\n\n".join(t for t in (task_notes(history, arm, n_tasks, goals, final), goal_kernel_notes(runs)) if t)
+    notes = "\n\n".join(t for t in (task_notes(history, arm, n_tasks, goals, final, goal_name), goal_kernel_notes(runs))
+                          if t)
     return Rendered(figure=fig, data=data, claims=claims, notes=notes, paper_notes=paper_notes)
 
 
-def task_notes(history, arm: str, n_tasks: int, goals, final) -> str:
+def task_notes(history, arm: str, n_tasks: int, goals, final, goal_name) -> str:
+    """The tasks' and the alternating run's last episodes (the last :data:`WINDOW`, or all of a
+    shorter run: each part's own count is in its row), and each run's share per goal."""
     lines = ["## The source tasks and the transfer run", "",
-             "| run part | runs | last-10 steps | reached (last 10) | RVs at the end |", "|---|---|---|---|---|"]
+             "| run part | runs | last episodes | their steps | share reaching the goal | RVs at the end |",
+             "|---|---|---|---|---|---|"]
     for i in range(1, n_tasks + 1):
         steps = per_run(history, arm, f"task{i}_steps")
         if not steps.size:
@@ -284,14 +302,14 @@ def task_notes(history, arm: str, n_tasks: int, goals, final) -> str:
         reach = per_run(history, arm, f"task{i}_reached_goal")[:, -w:].mean()
         n_rv = per_run(history, arm, f"task{i}_n_rv")
         rv = f"{n_rv[:, -1].mean():.1f}" if n_rv.size else "–"
-        lines.append(f"| task {i} | {steps.shape[0]} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
+        lines.append(f"| task {i} | {steps.shape[0]} | {w} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
     steps = per_run(history, arm, "steps")
     n_rv = per_run(history, arm, "n_rv")
     w = min(WINDOW, steps.shape[1])
     reach = per_run(history, arm, "reached_goal")[:, -w:].mean()
     rv = f"{n_rv[:, -1].mean():.1f}" if n_rv.size else "–"
-    lines.append(f"| alternating | {steps.shape[0]} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
+    lines.append(f"| alternating | {steps.shape[0]} | {w} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
     if final.size:
         lines += ["", "Per goal, each run's share of its last episodes with that goal that reach it: "
-                  + "; ".join(f"(4, {y:g}): " + ", ".join(f"{v:.1f}" for v in final[:, j]) for j, y in enumerate(goals))]
+                  + "; ".join(f"{goal_name(y)}: " + ", ".join(f"{v:.1f}" for v in final[:, j]) for j, y in enumerate(goals))]
     return "\n".join(lines)

@@ -190,6 +190,23 @@ def test_report_renders_every_claim(experiment, filled_store, tmp_path, monkeypa
     assert reports and reports[0].info.status == "FINISHED"
 
 
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_the_notes_type_no_number_by_hand(experiment, filled_store, monkeypatch):
+    """Every number of a report's notes is a format field's (computed from the runs or the
+    code) or part of a labelled hand-written quote (sbrl.report.notes)."""
+    import matplotlib.pyplot as plt
+
+    from sbrl import report
+    from sbrl.report.notes import experiment_sources, typed_numbers
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", filled_store)
+    module = __import__(f"experiments.{experiment}", fromlist=["report"])
+    figure = str(app.compose_job([f"experiment={experiment}"]).figure)
+    rendered = module.report(report.load_runs(figure, "smoke").under(report.PRIMARY))
+    plt.close(rendered.figure)
+    assert typed_numbers(rendered.notes or "", experiment_sources()) == []
+
+
 def tracking_store_dir(uri: str) -> Path:
     return Path(uri[len("sqlite:///"):]).parent
 
