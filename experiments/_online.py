@@ -164,7 +164,7 @@ class SimulatedEvaluation:
         if name != "MarbleEnv":
             return None
         best = 0.0
-        for c in np.linspace(0.0, 6.0, 25):
+        for c in SWITCH_GAINS:
             def q(states, c=c):
                 s = np.atleast_2d(states)
                 push = np.where(s[:, 0] + c * s[:, 1] > 0, 0, 2)  # index 0: a = -1, 2: a = +1
@@ -267,6 +267,8 @@ def logged_constant(history, key: str) -> Optional[float]:
     return None if rows.empty else float(rows["value"].mean())
 
 
+#: the gains c of the reference controller a = −sign(x + c·v) tried on the marble (the best is kept)
+SWITCH_GAINS = np.linspace(0.0, 6.0, 25)
 #: the rewards of the chain (fig-3.3) and the marble (fig-3.4): every step earns between these
 REWARD_RANGE = (0.0, 1.0)
 

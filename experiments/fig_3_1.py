@@ -124,7 +124,7 @@ def report(runs):
                            for a in arms)
         notes = (f"Each sample's fit is warm-started from the previous RVs and runs for at most "
                  f"max_iter = {runs.param('fa.max_iter')} iterations (chapter 3 gives no bound; the configs read "
-                 f"chapters 4-6's maximum of 100 per RVM training as per sample); that bound stopped {shares} of "
+                 f"chapters 4–6's maximum per RVM training as per sample); that bound stopped {shares} of "
                  f"the per-sample fits before the stopping rule.")
     else:
         notes = ""

@@ -26,6 +26,7 @@ from experiments._online import late_stats, late_window, plot_mean_std, run_onli
 CLAIMS = ("C-3.2-no-buffer-unstable", "C-3.2-buffer-converges")
 ARMS = ("l0", "l1", "l2", "l4", "l10")
 OPTIMAL = 1.0       # reward per step of the optimal policy
+PAPER_CONVERGES_FROM = 4  # the smallest buffer the text sees converge "to optimal policy with low variance" (§3.3, p. 43)
 # "converges to optimal policy with low variance" (p. 43) has no number; ours: an arm settles
 # when its runs' late mean reward is within WITHIN of the optimum ...
 WITHIN = 0.05
@@ -190,6 +191,8 @@ def _notes(stats, runs):
              f"{runs.param('fa.beta_memory')}`, the orvm_rl default of every chapter-3 RL figure, chosen on the "
              "chain: fig-3.3 notes).",
              "- Greedy policy: argmax_a Q(s, a) evaluated exactly from both states every episode.",
-             "- The dissertation's optimal policy is a = 1 − s: switch out of state 0, stay in state 1.",
-             "- The dissertation sees convergence from l = 4 on; the table above shows where ours starts."]
+             "- The dissertation's optimal policy switches out of the unrewarded state and stays in the rewarded "
+             "one.",
+             f"- The dissertation sees convergence from l = {PAPER_CONVERGES_FROM} on; the table above shows where "
+             "ours starts."]
     return "\n".join(rows)

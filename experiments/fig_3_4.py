@@ -18,9 +18,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from sbrl.envs.marble import DT, X_MAX
+from sbrl.report.notes import hand_written
 from sbrl.report.verdicts import margins
 
 from experiments._online import (
+    REWARD_RANGE,
+    SWITCH_GAINS,
     final_q_range,
     late_stats,
     late_window,
@@ -191,7 +195,7 @@ def _gptd_range(stats) -> str:
     if not qr:
         return ""
     if qr["outside"] == 0:
-        return " GPTD, with its fixed noise σ0, stays in range in every run."
+        return " GPTD, with its fixed noise σ₀, stays in range in every run."
     return f" GPTD's final Q leaves it in {qr['outside']:.0%} of the runs."
 
 
@@ -277,6 +281,8 @@ def _claims(stats):
 def _notes(stats, runs):
     from sbrl.report import counted
 
+    r_low, r_high = REWARD_RANGE
+
     by = next(iter(stats.values()))["by"] if stats else BY_EPISODE
     rows = ["## Per arm", "", f"| arm | greedy by ep. {by} | greedy at the end | online at the end (± within-run std) "
             "| bases during training (mean, runs min–max) | final bases |", "|---|---|---|---|---|---|"]
@@ -291,41 +297,52 @@ def _notes(stats, runs):
              "## Final Q at the start states against the feasible range", "",
              *q_range_rows({a: stats[a]["q_range"] for a in ARMS if a in stats and stats[a].get("q_range")},
                            lambda a: LABELS[a]),
-             "", "Rewards are 0 or 1, so every policy's Q lies in [0, 1/(1 − γ)]. A final Q far outside it is a "
-             "diverged TD fit. With Δt = 0.1, s' is a small step from s; under the broad kernel their features are "
+             "", f"Rewards are {r_low:g} or {r_high:g}, so every policy's Q lies in [{r_low:g}/(1 − γ), "
+             f"{r_high:g}/(1 − γ)]. A final Q far outside it is a "
+             f"diverged TD fit. With Δt = {DT:g}, s' is a small step from s; under the broad kernel their features are "
              "nearly equal, and fitting y = r + γ Q(s', a') at s exactly (β from the stored samples, whose "
              "refreshed targets the model already fits) takes large weights on nearly collinear RVs "
              "(the last two columns), which grow without bound as the targets feed back." + _gptd_range(stats),
              "",
              "## Protocol and choices", "",
-             "- Absorbing walls (the dissertation's equations, the env default): a marble that reaches x = ±5 "
-             "stays there with v = 0 and earns 0 for the rest of the episode.",
-             "- Start: x ~ U(−5, 5), v = 0 at every episode (the env's distribution); exploration decays once per episode.",
+             "- Absorbing walls (the dissertation's equations, the env default): a marble that reaches "
+             f"x = ±{X_MAX:g} stays there with v = 0 and earns {r_low:g} for the rest of the episode.",
+             f"- Start: x ~ U(−{X_MAX:g}, {X_MAX:g}), v = 0 at every episode (the env's distribution); exploration "
+             "decays once per episode.",
              f"- {runs.param('agent.n_episodes')} episodes of {runs.param('agent.steps_per_episode')} steps per run.",
              f"- moRVM-RL: one boRVM (l = {_arm_param(runs, 'fa.buffer_size', MORVM)}) per action on (x, v) "
              "standardised by the env's bounds (sbrl.kernels), "
              f"RBF γ_k = {_arm_param(runs, 'fa.gamma', MORVM)}; only the output of the action taken learns from a "
              "sample, re-estimating its own β from "
-             "its stored samples (`fa.beta_memory=0`, the morvm_rl default; why: the fig-3.3 notes).",
+             f"its stored samples (`fa.beta_memory={_arm_param(runs, 'fa.beta_memory', MORVM)}`, the morvm_rl "
+             "default; why: the fig-3.3 notes).",
              f"- GPTD: GPSARSA on (x, v, a) standardised by the bounds, ν = {_arm_param(runs, 'fa.nu', ('gptd',))}, "
-             f"σ0 = {_arm_param(runs, 'fa.sigma0', ('gptd',))}, γ_k = {_arm_param(runs, 'fa.gamma', ('gptd',))} "
+             f"σ₀ = {_arm_param(runs, 'fa.sigma0', ('gptd',))}, γ_k = {_arm_param(runs, 'fa.gamma', ('gptd',))} "
              "(pilot in conf/arm/fig_3_4/morvm_egreedy.yaml), ε-greedy "
              f"{_arm_param(runs, 'exploration.start', ('gptd',))} → {_arm_param(runs, 'exploration.end', ('gptd',))}.",
              f"- Greedy evaluation every {counted(runs.param('agent.eval_every'), 'episode').removeprefix('1 ')} "
              f"from {counted(runs.param('evaluation.n_start_states'), 'fixed start state')}; reference = the best "
              "switching-line "
-             "controller a = −sign(x + c v), c ∈ [0, 6], on the same states.",
-             "", "## Pilots (single-seed runs outside this report, 500-episode exploration schedule)", "",
-             "- ε-greedy, seed 0: greedy 0.88 of the reference at episode 180. Seed 1: 0.95 at episode 300, then every "
-             "output's β falls below 0.01 and the greedy reward to 0.01 by episode 400. Softmax, seed 0: 0.76 at "
-             "episode 200; seed 1: at most 0.02 except 0.68 at episode 450.",
-             "- With β pooled over every forgotten residual (`fa.beta_memory=null`) the ε-greedy outputs lose all their "
-             "RVs (seed 0, 200 episodes); an earlier 40-episode pilot with it found no width (γ_k = 1, 3, 10, 30) that "
-             "kept its RVs. Without the RV-target refresh or with a fixed β = 100 the outputs kept 60–230 RVs but did "
-             "not learn in 40 episodes; with the fixed β = 100 the stored targets reached 1e20 within three episodes.",
-             "- Narrower kernels (γ_k = 3, 10; seeds 0, 1, 250 episodes) and refreshing only the RVs' targets (Algorithm "
-             "1's literal t_RV, buffer targets kept; seeds 0, 1, both selections) did not learn either: the greedy reward "
-             "passed 0.8 only in single evaluations (at most 0.88) and was mostly below 0.3.",
-             "- Online GPTD learns at every width tried (γ_k = 1, 3, 10: greedy 95–98% of the reference after 40 "
-             "episodes) with 54, 105 and 224 bases."]
+             f"controller a = −sign(x + c v), c ∈ [{SWITCH_GAINS[0]:g}, {SWITCH_GAINS[-1]:g}], on the same states.",
+             "", "## Pilots", "", hand_written(PILOT_NOTES, PILOT_NOTES_ABOUT)]
     return "\n".join(rows)
+
+
+#: what the single-seed pilots behind the configs showed (they are not the runs of a report)
+PILOT_NOTES_ABOUT = "the single-seed pilot runs of 2026-12-12 to 2026-12-15, on a 500-episode exploration schedule"
+PILOT_NOTES = """\
+- ε-greedy, seed 0: greedy 0.88 of the reference at episode 180. Seed 1: 0.95 at episode 300,
+  then every output's β falls below 0.01 and the greedy reward to 0.01 by episode 400.
+  Softmax, seed 0: 0.76 at episode 200; seed 1: at most 0.02 except 0.68 at episode 450.
+- With β pooled over every forgotten residual (`fa.beta_memory=null`) the ε-greedy outputs
+  lose all their RVs (seed 0, 200 episodes); an earlier 40-episode pilot with it found no
+  width (γ_k = 1, 3, 10, 30) that kept its RVs. Without the RV-target refresh or with a fixed
+  β = 100 the outputs kept 60–230 RVs but did not learn in 40 episodes; with the fixed β = 100
+  the stored targets reached 1e20 within three episodes.
+- Narrower kernels (γ_k = 3, 10; seeds 0, 1, 250 episodes) and refreshing only the RVs'
+  targets (Algorithm 1's literal t_RV, buffer targets kept; seeds 0, 1, both selections) did
+  not learn either: the greedy reward passed 0.8 only in single evaluations (at most 0.88) and
+  was mostly below 0.3.
+- Online GPTD learns at every width tried (γ_k = 1, 3, 10: greedy 95–98% of the reference
+  after 40 episodes) with 54, 105 and 224 bases.
+"""

@@ -33,6 +33,8 @@ log = logging.getLogger(__name__)
 CLAIMS = ("C-4.1-sparser",)
 #: Table 4.1 of the dissertation: (mean, median, min, max) over 10 runs.
 PAPER = {"SVM": (286.0, 128.5, 19.0, 852.0), "RVM": (11.5, 10.5, 8.0, 45.0)}
+#: the dissertation's mountain-car protocol (§4.2.1): minibatches per run, samples per minibatch
+PAPER_MINIBATCHES, PAPER_SAMPLES = 200, 1000
 RVM_FIGURE, RVM_ARM = "fig-4.3", "rvm"
 SV_KEYS = ("n_sv", "n_sv_critic", "n_sv_actor")
 
@@ -262,12 +264,12 @@ def _notes(sv, window, runs) -> str:
     if len(cpu) and minibatches and samples.isdigit():
         updates = 2 * minibatches * int(samples)  # critic and actor, one update each per step
         per_update = float(np.mean(cpu)) / updates
-        full = per_update * 2 * 200 * 1000
+        full = per_update * 2 * PAPER_MINIBATCHES * PAPER_SAMPLES
         budget = (f"- Budget: these runs spent {1000 * per_update:.1f} ms of CPU per SVR update on average (two "
-                  f"updates per step, our Python AOSVR's bookkeeping), so the full protocol of 200 minibatches of "
-                  f"1000 steps would take about {full / 60:.0f} min of CPU per run; the paper profile of this table "
-                  "therefore learns for fewer minibatches (`scales.paper.n_minibatches`; the full protocol is "
-                  f"`agent.n_minibatches=200`).{timing}\n")
+                  f"updates per step, our Python AOSVR's bookkeeping), so the full protocol of {PAPER_MINIBATCHES} minibatches "
+                  f"of {PAPER_SAMPLES} steps would take about {full / 60:.0f} min of CPU per run; the paper profile of "
+                  "this table therefore learns for fewer minibatches (`scales.paper.n_minibatches`; the full protocol "
+                  f"is `agent.n_minibatches={PAPER_MINIBATCHES}`).{timing}\n")
     elif timing:
         budget = f"- Budget:{timing}\n"
     return (
@@ -279,9 +281,10 @@ def _notes(sv, window, runs) -> str:
         "per step; Gibbs softmax over p. Its parameters are not in the dissertation; ours are from pilots "
         "(`conf/arm/table_4_1/svr_ac.yaml`).\n"
         f"- Each SVR keeps a sliding window of its most recent samples ({', '.join(map(str, window)) or '?'}): "
-        "without it the kernel matrix would grow with every sample, to 200 000 x 200 000 over the dissertation's "
-        "200 minibatches of 1000 samples. The window bounds each SVR's count by its size.\n"
-        "- The count compared is critic + actor SVs (samples with theta != 0: AOSVR's margin and error "
+        f"without it the kernel matrix would grow with every sample, to {PAPER_MINIBATCHES * PAPER_SAMPLES:,} x "
+        f"{PAPER_MINIBATCHES * PAPER_SAMPLES:,} over the dissertation's {PAPER_MINIBATCHES} minibatches of "
+        f"{PAPER_SAMPLES} samples. The window bounds each SVR's count by its size.\n"
+        "- The count compared is critic + actor SVs (samples with a nonzero theta: AOSVR's margin and error "
         "sets) at the end of the run; RVM-RL's is the final `n_rv` of fig-4.3's rvm arm.\n"
         + budget
         + learned

@@ -32,12 +32,14 @@ NAMING = re.compile("|".join([
     r"\b(?:eqs?\.|Eqs?\.|equations?|Equations?) ?\(?\d+\.\d+\)?(?:(?:,| and| or|–) ?\d+\.\d+)*",
     r"\((?:\d+\.\d+)\)",                                         # "(2.14)": an equation number
     r"§ ?\d+(?:\.\d+)*",                                         # sections
-    r"\b(?:[Ss]ection|[Cc]hapter|ch\.|[Aa]lgorithm|[Tt]heorem) \d+(?:\.\d+)*",
+    r"\b(?:[Ss]ections?|[Cc]hapters?|ch\.|[Aa]lgorithm|[Tt]heorem)[- ]\d+(?:\.\d+)*(?:[–-]\d+(?:\.\d+)*)?",
+    r"\b[\w./-]+\.(?:yaml|py|md|npz|csv|png|gif)\b",                # file names
+    r"\b(?:19|20)\d\d\b", r"\[\d+\]",                              # citations: a year, a reference
     r"\bpp?\. \d+(?:[–-]\d+)?",                                  # pages
     r"\b[A-Z][A-Za-z]+-v\d+\b",                                  # gymnasium ids (LunarLander-v3)
     r"\b[Bb]ox2[Dd]\b", r"\b\d-D\b",                             # names: Box2D, a 2-D arm
     r"`[^`]*`",                                                  # code: a command, a config key
-    r"1 − γ", r"2b \+ 1", r"\bb/10\b", r"\bt ?\+ ?1\b",           # the equations' own constants
+    r"1 − γ", r"2b \+ 1", r"\bb/10\b", r"\bt ?\+ ?1\b", r"\bv = 0\b",  # the equations' own constants
 ]))
 #: a piece that is one identifier with digits (an arm ``n101``, a metric ``task1_steps``)
 IDENTIFIER = re.compile(r"\s*[A-Za-z_][A-Za-z_.]*[0-9][A-Za-z0-9_.]*\s*")
