@@ -88,28 +88,35 @@ def report(runs):
     n_rv = {a: c for a, c in curves_by_arm(history[history.step > 0], "n_rv").items() if a in arms}
     greedy = {a: c for a, c in curves_by_arm(history[history.step > 0], "greedy_reward").items() if a in arms}
 
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), gridspec_kw={"width_ratios": [2, 1.2, 1.2]})
+    # the learning curves across the top, the greedy policies and the RVs below: readable at a
+    # page's width
+    fig = plt.figure(figsize=(10, 7))
+    layout = fig.add_gridspec(2, 2)
+    axes = [fig.add_subplot(layout[0, :]), fig.add_subplot(layout[1, 0]), fig.add_subplot(layout[1, 1])]
     ax = axes[0]
     for arm in arms:
         plot_band(ax, *curves[arm], label=f"l = {buffer_of(arm)}")
     ax.axhline(OPTIMAL, color="k", linestyle=":", linewidth=0.8, label="optimal")
-    ax.set_xlabel("episode")
-    ax.set_ylabel("mean reward per step (learning episode)")
-    ax.set_title(f"fig-3.2: boRVM-RL, two-state ({runs.profile}, {len(runs)} runs; 95% band)")
-    ax.legend(fontsize=8)
+    ax.set_ylabel("mean reward per step", fontsize=9)
+    ax.set_title(f"(a) learning episodes ({runs.profile}, {len(runs)} runs; mean, 95% band)", fontsize=9)
+    ax.legend(fontsize=8, ncol=2)
     ax = axes[1]
     for arm in arms:
         steps, values = policy[arm]
-        ax.plot(steps, (values >= 1.0).mean(axis=0), label=f"l = {buffer_of(arm)}")
-    ax.set_xlabel("episode")
-    ax.set_ylabel("fraction of runs with the optimal greedy policy")
+        ax.plot(steps, (values >= 1.0).mean(axis=0), label=f"l = {buffer_of(arm)}")  # every state optimal
+    ax.set_title("(b) runs whose greedy policy is optimal", fontsize=9)
+    ax.set_ylabel("share of runs", fontsize=9)
     ax.set_ylim(-0.05, 1.05)
     ax = axes[2]
     for arm in arms:
         plot_mean_std(ax, *n_rv[arm], label=f"l = {buffer_of(arm)}")
-    ax.set_xlabel("episode")
-    ax.set_ylabel("number of RVs (mean ± std)")
+    ax.set_title("(c) relevance vectors", fontsize=9)
+    ax.set_ylabel("number of RVs (mean ± std)", fontsize=9)
     ax.legend(fontsize=8)
+    for ax in axes:
+        ax.set_xlabel("episode", fontsize=9)
+        ax.tick_params(labelsize=8)
+    fig.suptitle("fig-3.2: boRVM-RL on the two-state problem, by buffer size l", fontsize=10)
     fig.tight_layout()
 
     stats = arm_stats(curves, policy, greedy)

@@ -138,36 +138,41 @@ def report(runs):
     arms = [a for a in ARMS if a in runs.arms]
     stats, online, greedy, bases = arm_stats(history, arms)
 
-    fig, axes = plt.subplots(1, 5, figsize=(24, 4.4))
-    for ax, arm, letter in zip(axes[:3], ARMS, "abc"):
-        ax.set_title(f"({letter}) {LABELS[arm]}")
+    # a 2 x 3 grid, readable at a page's width: each arm's learning episodes on top, the greedy
+    # policies and the bases of all arms below
+    fig, grid = plt.subplots(2, 3, figsize=(10.5, 6.6))
+    for ax, arm, letter in zip(grid[0], ARMS, "abc"):
+        ax.set_title(f"({letter}) {LABELS[arm]}: learning episodes", fontsize=9)
         if arm not in arms:
             ax.text(0.5, 0.5, "no runs", ha="center", transform=ax.transAxes)
             continue
         plot_mean_std(ax, *online[arm], label="mean ± std of runs", color="tab:blue")
         ax.axhline(stats[arm]["reference"], color="k", linestyle=":", linewidth=0.8, label="reference controller")
         ax.set_ylim(-0.05, 1.05)
-        ax.set_xlabel("episode")
-        ax.set_ylabel("mean reward per step (learning episode)")
+        ax.set_ylabel("mean reward per step", fontsize=8.5)
         ax.legend(fontsize=7, loc="lower right")
-    ax = axes[3]
+    ax = grid[1, 0]
     for arm in arms:
         if arm in greedy:
             plot_band(ax, *greedy[arm], label=LABELS[arm])
     if arms:
         ax.axhline(good() * stats[arms[0]]["reference"], color="k", linestyle=":", linewidth=0.8,
                    label=f"{good():.0%} of reference")
-    ax.set_xlabel("episode")
-    ax.set_ylabel("greedy policy: reward per step (95% band)")
+    ax.set_title("(d) greedy policy (mean, 95% band)", fontsize=9)
+    ax.set_ylabel("reward per step", fontsize=8.5)
     ax.set_ylim(-0.05, 1.05)
     ax.legend(fontsize=7)
-    ax = axes[4]
+    ax = grid[1, 1]
     for arm in arms:
         plot_mean_std(ax, *bases[arm], label=LABELS[arm])
-    ax.set_xlabel("episode")
-    ax.set_ylabel("bases (RVs of all outputs / GPTD dictionary)")
+    ax.set_title("(e) bases (mean ± std)", fontsize=9)
+    ax.set_ylabel("RVs of all outputs / GPTD dictionary", fontsize=8.5)
     ax.legend(fontsize=7)
-    fig.suptitle(f"fig-3.4: marble ({runs.profile}, {len(runs)} runs)")
+    grid[1, 2].axis("off")
+    for ax in grid.flat[:5]:
+        ax.set_xlabel("episode", fontsize=8.5)
+        ax.tick_params(labelsize=8)
+    fig.suptitle(f"fig-3.4: marble ({runs.profile}, {len(runs)} runs)", fontsize=10)
     fig.tight_layout()
     q_range = final_q_range(runs, "q_starts")
     for arm in stats:

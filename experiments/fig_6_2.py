@@ -42,7 +42,13 @@ def report(runs):
     from sbrl.report import Claim, Evidence, Rendered
 
     arms = runs.arms
-    fig, axes = plt.subplots(1, len(arms) + 1, figsize=(5.5 * (len(arms) + 1), 4.5))
+    # one panel per arm and one of the errors, two panels a row: readable at a page's width
+    ncols = 2
+    nrows = -(-(len(arms) + 1) // ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(9.5, 3.8 * nrows), squeeze=False)
+    axes = list(grid.flat)[:len(arms) + 1]
+    for ax in list(grid.flat)[len(arms) + 1:]:
+        ax.axis("off")
     rows = []
     for ax, arm in zip(axes, arms):
         first = runs.of_arm(arm).iloc[0]
@@ -59,7 +65,7 @@ def report(runs):
                    label=f"RVs ({len(rv)})")
         ax.set_title(f"{arm} (seed {first.seed})")
         ax.set_xlabel("x")
-        ax.legend(fontsize=7, loc="lower left")
+        ax.legend(fontsize=7, loc="upper right")
     ax = axes[-1]
     for i, arm in enumerate(arms):
         errors = runs.of_arm(arm)["metrics.final_rms"].to_numpy()
