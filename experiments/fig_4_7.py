@@ -17,12 +17,8 @@ from sbrl.agents.common import greedy_evaluation
 
 CLAIMS = ("C-4.7-centred-upright",)
 CENTRE, UPRIGHT = 1.2, np.pi / 3
-#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 10 paper runs of 2026-12-15 on fig-4.6's primary-reading RVM-RL agents (commit 727c4a0)"
-PAPER_NOTES = ("The claim fails because the trajectory is that of fig-4.6's RVM-RL agents, which did not "
-               "learn to balance (average reward 0.46 over minibatches 91-100; see fig-4.6's notes): no run "
-               "keeps the cart centred and the pole upright; in the median run the pole falls (max |θ-π| "
-               "reaches π) and the cart reaches the end of the track (max |x| 2.4 m).")
+#: the rewarded band's half-width as a fraction of π (for the notes: π/3)
+UPRIGHT_SHARE = UPRIGHT / np.pi
 
 
 def run(cfg, run) -> None:
@@ -42,7 +38,7 @@ def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
+    from sbrl.report import Claim, Evidence, Rendered
 
     first = runs.frame.iloc[0]
     states = runs.npz(first.run_id, "trajectory")["states"]
@@ -68,16 +64,20 @@ def report(runs):
     claim = Claim(CLAIMS[0], "the cart stays near the centre and θ near π for the whole run",
                   f"{centred.mean():.0%} of {len(data)} runs; max |x| median {data['max_abs_x'].median():.2f} m, "
                   f"max |θ-π| median {data['max_abs_angle_error'].median():.2f} rad",
-                  evidence=Evidence(statistic=f"the share of runs with |x| < {CENTRE:g} m and |θ-π| < π/3 at all "
+                  evidence=Evidence(statistic=f"the share of runs with |x| < {CENTRE:g} m and |θ-π| < "
+                                              f"π/{1 / UPRIGHT_SHARE:g} at all "
                                               f"{steps} steps", samples=(centred,), fn=lambda c: c.mean()),
                   note=f"runs centred and upright throughout: {int(centred.sum())} of {len(centred)}")
     fell = int((data["max_abs_angle_error"] >= UPRIGHT).sum())
+    band = f"|θ-π| ≥ π/{1 / UPRIGHT_SHARE:g}"
     notes = (f"These {len(data)} trajectories are those of the final agents of fig-4.6's RVM-RL runs of the same "
-             f"profile ({runs.profile}), {steps} greedy steps each. The pole leaves the rewarded band "
-             f"(|θ-π| ≥ π/3) in {fell} of them; over the runs, max |x| ranges {data['max_abs_x'].min():.2f}–"
+             f"profile ({runs.profile}), {steps} greedy steps each (how those agents learned: fig-4.6's report). "
+             f"The pole leaves the rewarded band ({band}) in {fell} of them and {int(centred.sum())} keep the cart "
+             f"centred (|x| < {CENTRE:g} m) and the pole upright throughout; in the median run max |θ-π| reaches "
+             f"{data['max_abs_angle_error'].median():.2f} rad (π, {np.pi:.2f} rad, is the pole hanging down) and max |x| "
+             f"{data['max_abs_x'].median():.2f} m. Over the runs, max |x| ranges {data['max_abs_x'].min():.2f}–"
              f"{data['max_abs_x'].max():.2f} m, max |θ-π| {data['max_abs_angle_error'].min():.2f}–"
              f"{data['max_abs_angle_error'].max():.2f} rad, and the mean reward per step is "
              f"{data['mean_reward'].mean():.3f}.")
     return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim], notes=notes,
-                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS),
                     caption=f"A greedy {steps}-step pole-balancing trajectory of the trained RVM-RL agent (Figure 4.7).")

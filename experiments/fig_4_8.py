@@ -15,20 +15,12 @@ import numpy as np
 from experiments import _qmap
 
 CLAIMS = ("C-4.8-few-snapshots",)
-#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 10 paper runs of 2026-12-16 on fig-4.3's primary-reading RVM-RL agents (commit c7b0cee)"
-PAPER_NOTES = """\
-- **Not a dozen snapshots**: the final target FA has 88 RVs on average (32 + 25 + 30 over the
-  three actions, every action in every run; 69-106 per run), against the dissertation's 12
-  (3 + 5 + 4). Under the primary reading the accumulated snapshot memory is transferred to
-  every minibatch RVM as initial bases and training data, and the RVM keeps many of them;
-  with the latest RVM's RVs only (fig-4.3's `transfer_latest` reading) the FA ends with
-  about 20 RVs, nearer the dissertation's count.
-"""
 run = _qmap.run  # the job: Q on a grid from fig-4.3's agent
 #: the dissertation's agent keeps 12 RVs (§4.3, p. 62); "about a dozen": a mean count
 #: within a factor FACTOR of DOZEN
 DOZEN, FACTOR = 12.0, 2.0
+#: the dissertation's 12 RVs per action, for −1, 0 and +1 (§4.3)
+PAPER_PER_ACTION = (3, 5, 4)
 #: its 12 = 3 + 5 + 4 RVs cover all three actions: RVs for every action in at least this
 #: share of the runs
 SPREAD = 0.5
@@ -45,7 +37,7 @@ def report(runs):
     import pandas as pd
     from matplotlib.ticker import MaxNLocator
 
-    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
+    from sbrl.report import Claim, Evidence, Rendered
     from sbrl.report.verdicts import margins
 
     first = runs.frame.iloc[0]
@@ -85,5 +77,11 @@ def report(runs):
                   "of runs", evidence=evidence,
                   note=f"RVs per run: {', '.join(f'{v:.0f}' for v in n_rv)}; {int(all_three.sum())} of "
                        f"{len(all_three)} runs have RVs for all three actions")
-    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim],
-                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
+    counts = " + ".join(f"{data[f'n_rv_action_{k}'].mean():.0f}" for k in range(3))
+    notes = (f"The final target FA has {n_rv.mean():.0f} RVs on average ({counts} over the three actions; "
+             f"{n_rv.min():.0f}–{n_rv.max():.0f} per run; every action has RVs in {all_three.mean():.0%} of the runs), "
+             f"against the dissertation's {DOZEN:g} ({' + '.join(f'{n:g}' for n in PAPER_PER_ACTION)}). Under the "
+             "primary reading the accumulated snapshot memory is transferred to every minibatch RVM as initial bases "
+             "and training data, and the RVM keeps many of them; fig-4.3's `transfer_latest` reading (the latest "
+             "RVM's RVs only) shows in fig-4.3's report how many RVs the FA ends with then.")
+    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim], notes=notes)

@@ -211,7 +211,9 @@ def test_paper_notes_say_whether_they_describe_the_rendered_runs():
     runs = report.Runs(figure=FIGURE, profile="paper", frame=frame)
     assert runs.provenance() == "started 2026-12-15 to 2026-12-16 at commit ac8211a"
     same = report.PaperNotes("text", runs="the runs of commit ac8211a", commits=("ac8211a",))
-    assert report._paper_notes_origin(same, runs) == "*Written by hand for the runs rendered above: the runs of commit ac8211a.*"
+    assert report._paper_notes_origin(same, runs) == ("*Written by hand for the runs rendered above: the runs of commit "
+                                                      "ac8211a. A dated quote: its numbers were typed from those runs, "
+                                                      "not computed when this report was rendered.*")
     other = report.PaperNotes("text", runs="the runs of commit 7b862cf", commits=("7b862cf",))
     assert "out of date" in report._paper_notes_origin(other, runs)
     unknown = report.PaperNotes("text", runs="the runs of report commit 5f41f06")

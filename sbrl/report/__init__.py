@@ -807,13 +807,14 @@ def _paper_notes_origin(notes: PaperNotes, runs: Runs) -> str:
     runs rendered above."""
     rendered = f"{len(runs)} {runs.profile} runs" + (f", {runs.provenance()}" if runs.provenance() else "")
     commits = runs.commits()
+    quote = " A dated quote: its numbers were typed from those runs, not computed when this report was rendered."
     if notes.commits and commits and all(any(c.startswith(n) for n in notes.commits) for c in commits):
-        return f"*Written by hand for the runs rendered above: {notes.runs}.*"
+        return f"*Written by hand for the runs rendered above: {notes.runs}.{quote}*"
     if notes.commits and commits:
-        return (f"*Written by hand for {notes.runs}. The runs rendered above are others ({rendered}): "
+        return (f"*Written by hand for {notes.runs}.{quote} The runs rendered above are others ({rendered}): "
                 "where a number below differs from the data above, the data are current and these notes "
                 "are out of date.*")
-    return (f"*Written by hand for {notes.runs}; their numbers are those runs'. Rendered above: {rendered} "
+    return (f"*Written by hand for {notes.runs}; their numbers are those runs'.{quote} Rendered above: {rendered} "
             "(where a number below differs from the data above, the data are current).*")
 
 
