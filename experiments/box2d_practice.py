@@ -239,7 +239,7 @@ def report(runs):
 
     history = runs.metric_history(["return", "near_zero_share", "max_feature_median", "n_active_rv", "train_rmse"])
     curves = curves_by_arm(history, "return")
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.4))
     for ax, arm in zip(axes, ARMS):
         if arm in curves:
             plot_band(ax, *curves[arm], label=f"fRVM-RL (random practice), {len(curves[arm][1])} runs",

@@ -182,7 +182,7 @@ def report(runs):
             "time_fit", "time_targets", "accepted"]
     history = runs.metric_history(keys)
     arms = [a for a in LABELS if a in set(history.arm)]
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.6))
     for ax, key, ylabel in ((axes[0], "steps", "steps per episode"), (axes[1], "total_reward", "total reward")):
         for arm in arms:
             v = per_run(history, arm, key)

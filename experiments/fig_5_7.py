@@ -173,15 +173,21 @@ def goal_kernel_factor(goals, gamma: float, bounds=None) -> float:
     return float(RBFKernel(gamma=gamma, bounds=bounds)(g[:1], g[1:])[0, 0])
 
 
-def goal_names(runs):
-    """y → "(x, y)", the goal a run's logged ``goal_y`` stands for (the goals of the runs' env
-    config; x as "x" if the config is not logged)."""
+def configured_goals(runs) -> list:
+    """The (x, y) goals of the runs' env config, in the order the episodes take them; [] if
+    the config is not logged."""
     import json
 
     try:
-        by_y = {float(y): float(x) for x, y in json.loads(runs.param("env.kwargs.goals"))}
+        return [(float(x), float(y)) for x, y in json.loads(runs.param("env.kwargs.goals"))]
     except (TypeError, ValueError):
-        by_y = {}
+        return []
+
+
+def goal_names(runs):
+    """y → "(x, y)", the goal a run's logged ``goal_y`` stands for (x as "x" if the runs'
+    config is not logged)."""
+    by_y = {y: x for x, y in configured_goals(runs)}
     return lambda y: f"({by_y[float(y)]:g}, {float(y):g})" if float(y) in by_y else f"(x, {float(y):g})"
 
 
@@ -235,7 +241,11 @@ def report(runs):
     goal_y = per_run(history, arm, "goal_y")
     n_runs, n_ep = reward.shape
     goal_name = goal_names(runs)
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
+    # the text's figure (the alternating run) across the top, the source tasks and the runs
+    # reaching each goal below: readable at a page's width
+    fig = plt.figure(figsize=(10, 7.2))
+    layout = fig.add_gridspec(2, 2)
+    axes = [fig.add_subplot(layout[1, 0]), fig.add_subplot(layout[0, :]), fig.add_subplot(layout[1, 1])]
     for i in range(1, n_tasks + 1):
         v = per_run(history, arm, f"task{i}_total_reward")
         if v.size:
@@ -262,7 +272,8 @@ def report(runs):
         ax.set_xlabel("episode")
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
-    fig.suptitle(f"fig-5.7: octopus arm, goal alternating {' / '.join(goal_name(y) for y in goals)} "
+    in_turn = configured_goals(runs) or [(None, y) for y in goals]  # the order the goals come in
+    fig.suptitle(f"fig-5.7: octopus arm, goal alternating {' / '.join(goal_name(y) for _, y in in_turn)} "
                  f"({runs.profile}, {n_runs} runs)",
                  fontsize=10)
     fig.tight_layout()

@@ -345,7 +345,8 @@ def report(runs):
 
     history = runs.metric_history(["steps"] + HISTORY_KEYS)
     curves = curves_by_arm(history, "steps")
-    fig, (ax, ax_rv) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [2, 1]})
+    # the curves above the bases, one column: readable at a page's width
+    fig, (ax, ax_rv) = plt.subplots(2, 1, figsize=(9, 7.6), gridspec_kw={"height_ratios": [2, 1]})
     plot_curves(ax, curves)
     ax.set_xlabel(minibatch_xlabel(runs))
     ax.set_ylabel("steps to reach the goal (greedy)")

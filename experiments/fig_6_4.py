@@ -62,7 +62,8 @@ def report(runs):
 
     history = runs.metric_history(["mean_reward"] + HISTORY_KEYS)
     curves = curves_by_arm(history, "mean_reward")
-    fig, (ax, ax_rv) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [2, 1]})
+    # the curves above the bases, one column: readable at a page's width
+    fig, (ax, ax_rv) = plt.subplots(2, 1, figsize=(9, 7.6), gridspec_kw={"height_ratios": [2, 1]})
     plot_curves(ax, curves)
     ax.axhline(near_one(), color="grey", linestyle=":", linewidth=1)
     ax.set_xlabel(minibatch_xlabel(runs))

@@ -156,9 +156,10 @@ def report(runs):
                                        "final_steps", "run_seconds", "run_cpu_seconds"])
 
     # ----- the figure: Table 4.1 with ours beside the paper's, the growth, the learning ---
-    fig = plt.figure(figsize=(16, 5.2))
-    grid = fig.add_gridspec(1, 3, width_ratios=[1.55, 1, 1])
-    ax_table, ax_growth, ax_steps = (fig.add_subplot(grid[0, i]) for i in range(3))
+    # the table across the top, the growth and the learning curve below: readable at a page's width
+    fig = plt.figure(figsize=(10, 7.6))
+    grid = fig.add_gridspec(2, 2, height_ratios=[0.8, 1])
+    ax_table, ax_growth, ax_steps = fig.add_subplot(grid[0, :]), fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
     _draw_table(ax_table, stats, rv_stats, runs.profile)
     arm = runs.arms[0]
     for key, label in (("n_sv", "SVR-RL: critic + actor SVs"), ("n_sv_critic", "critic SVs"),
@@ -175,7 +176,7 @@ def report(runs):
                           label=f"bound: 2 x {w}-sample windows")
     ax_growth.set_xlabel("minibatch (chunk of samples)")
     ax_growth.set_ylabel("number of kernel bases")
-    ax_growth.set_title("growth over minibatches (mean, 95% bootstrap band)")
+    ax_growth.set_title("growth over minibatches (mean, 95% band)", fontsize=9)
     ax_growth.legend(fontsize=8)
     steps = curves_by_arm(history, "steps").get(arm)
     if steps is not None:
@@ -183,7 +184,7 @@ def report(runs):
         ax_steps.legend(fontsize=8)
     ax_steps.set_xlabel("minibatch")
     ax_steps.set_ylabel("steps to reach the goal (greedy)")
-    ax_steps.set_title("the SVR agent's learning curve")
+    ax_steps.set_title("the SVR agent's learning curve", fontsize=9)
     fig.suptitle(f"table-4.1: support vectors vs relevance vectors, mountain car ({runs.profile}, "
                  f"{len(runs)} SVR runs)")
     fig.tight_layout()
