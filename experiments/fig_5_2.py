@@ -273,6 +273,24 @@ def _draw_heat(ax, q, grid, states, title, vmin, vmax, rv=None, weights=None):
     return image
 
 
+def chain_text(runs) -> str:
+    """The runs' chain in words, from the env the runs configured (sbrl.envs.continuous_chain):
+    its states, the jump, the goals' rewards and the step reward."""
+    import yaml
+
+    from sbrl.envs.continuous_chain import ContinuousChainEnv
+
+    prefix = "params.env.kwargs."
+    kwargs = {c[len(prefix):]: yaml.safe_load(str(runs.frame[c].iloc[0])) for c in runs.frame.columns
+              if c.startswith(prefix) and runs.frame[c].notna().any()}
+    env = ContinuousChainEnv(**kwargs)
+    (first,), (last,) = env.state_bounds
+    low, high = float(env.action_space.low[0]), float(env.action_space.high[0])
+    return (f"states {first:g}–{last:g}, jump a ∈ [{low:g}, {high:g}] moving round({env.max_move}a) states, goals "
+            f"{env.left_reward:g} at the left end and {env.right_reward:g} at the right, {env.step_reward:g} per "
+            "other step")
+
+
 def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
@@ -376,15 +394,14 @@ def run_notes(runs, stats) -> str:
     n_ep = runs.param("agent.n_episodes")
     lines = [
         "## Protocol", "",
-        f"Each run learns for {n_ep} episodes on `sbrl/ContinuousChain-v0` (states 0–9, jump a ∈ [−1, 1] moving "
-        "round(9a) states, goals 0.5 at the left end and 1 at the right, −1 per other step). Its final RVM is "
+        f"Each run learns for {n_ep} episodes on `sbrl/ContinuousChain-v0` ({chain_text(runs)}). Its final RVM is "
         f"evaluated on {GRID} actions at every state. A local maximum of the learned Q(s, ·) is a grid point (or "
         f"a run of equal values) above both neighbours with a prominence above {MIN_PROMINENCE:g}; an RV is at a "
         f"mode when its action is within {DELTA:g} of one at the RV's own state. The exact Q* is a step function "
         "in a (one value per move): its maxima are the moves that land on either end.", "",
         "## Per run", "",
-        f"| seed | RVs (weight > 0) | distinct RV actions | at a learned mode | at a mode of Q* | mean distance to "
-        f"a mode of Q* | maxima of Q(4, ·) | greedy jump optimal / lands | last {WINDOW} episodes: reward, steps |",
+        f"| seed | RVs (positive weight) | distinct RV actions | at a learned mode | at a mode of Q* | mean distance to "
+        f"a mode of Q* | maxima of Q({STATE}, ·) | greedy jump optimal / lands | last {WINDOW} episodes: reward, steps |",
         "|---|---|---|---|---|---|---|---|---|"]
     frame = runs.frame.set_index("seed")
     for r in stats.itertuples(index=False):
