@@ -193,10 +193,11 @@ def report(runs):
         ax.set_xlabel("episode")
         ax.set_ylabel(ylabel)
     axes[0].axhline(PAPER_STEPS, color="grey", linestyle=":", linewidth=1, label=f"dissertation: {PAPER_STEPS} steps")
-    axes[0].legend(fontsize=7)
+    # the legend below the panels, where it hides no curve
+    fig.legend(*axes[0].get_legend_handles_labels(), fontsize=8, loc="lower center", ncol=2, frameon=False)
     fig.suptitle(f"fig-5.5: octopus arm, goal (4, 2) ({runs.profile}, {len(runs)} runs): mean with the min–max band "
                  "(as the text draws it)", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.17, 1, 1))
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
 
     paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS)
@@ -257,7 +258,8 @@ def arm_notes(history, arms) -> str:
     n_ep = per_run(history, arms[0], "steps").shape[1]
     start = min(SETTLED_FROM, max(n_ep - 1, 0))
     lines = ["## Per arm", "",
-             f"| arm | runs | reached, episodes {start + 1}-{n_ep} | last-10 steps | reached (last 10) | RVs at the end "
+             f"| arm | runs | reached, episodes {start + 1}-{n_ep} | last-{min(WINDOW, n_ep)} steps | reached (last "
+             f"{min(WINDOW, n_ep)}) | RVs at the end "
              f"| distinct RV actions | ms per action selection (median, episodes {start + 1}-) | s per fit "
              "| s per Bellman max |", "|---|---|---|---|---|---|---|---|---|---|"]
     for arm in arms:
