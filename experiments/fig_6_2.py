@@ -74,7 +74,8 @@ def report(runs):
         rows += [{"arm": arm, "seed": s, "final_rms": e, "final_n_rv": n}
                  for s, e, n in zip(runs.of_arm(arm)["seed"], errors, runs.of_arm(arm)["metrics.final_n_rv"])]
     ax.set_xticks(range(len(arms)), arms)
-    ax.set_ylabel("RMS error vs true curve (one dot per run, bar = mean)")
+    ax.set_ylabel("RMS error vs the true curve")
+    ax.set_title("final error: one dot per run, bar = mean", fontsize=10)
     fig.suptitle(f"fig-6.2: fixed-basis RVM on the sine curve ({runs.profile}, {len(runs)} runs)")
     fig.tight_layout()
     data = pd.DataFrame(rows)
