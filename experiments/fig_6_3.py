@@ -52,6 +52,9 @@ TOL = 0.1    # "converges to good performance": within 10% of the worse arm's fi
 START = 5    # minibatches: "the starting points of the curves" are minibatches 1 .. START
 MAX_LISTED_DIMS = 8  # practice_summary lists each state dimension's diagnostics up to this many
 RV_RANGE = (12, 18)  # "10 repetitions ... different numbers of RVs, ranging from 12 to 18"
+#: the rewards of chapter 6's tasks lie in this range (mountain car −1 per step, pole balancing 0 or 1):
+#: no Q can exceed max |r| / (1 − γ)
+REWARD_RANGE = (-1.0, 1.0)
 #: the weight magnitude above which a basis counts as active (section 6.4's "weights greater than
 #: 1.0 × 10⁻⁵ in magnitude"): the default of the target FA's n_active, which the job logs
 ACTIVE = inspect.signature(KernelExpansion.n_active).parameters["threshold"].default
@@ -275,7 +278,7 @@ def divergence_note(runs, history, arm: str = "frvm") -> str:
     rmse = curves_by_arm(history, "train_rmse").get(arm)
     if rmse is None:
         return ""
-    bound = 1.0 / (1.0 - float(runs.param("agent.discount", arm, default="0")))
+    bound = max(abs(r) for r in REWARD_RANGE) / (1.0 - float(runs.param("agent.discount", arm, default="0")))
     steps, values = rmse
     first = [int(steps[np.flatnonzero(row > bound)[0]]) if (row > bound).any() else None for row in values]
     hit = [f for f in first if f is not None]
@@ -287,7 +290,8 @@ def divergence_note(runs, history, arm: str = "frvm") -> str:
         warnings.simplefilter("ignore", RuntimeWarning)  # a column of stopped runs only: NaN
         first_rmse, last_rmse = np.nanmedian(values[:, 0]), np.nanmedian(values[:, -1])
     return (f"- {LABELS.get(arm, arm)}'s fits: training RMSE on the Bellman targets above 1/(1 − γ) = {bound:g} (no Q "
-            f"with rewards in [−1, 1] is that large: the Q values diverged) in {len(hit)} of {len(first)} runs"
+            f"with rewards in [{REWARD_RANGE[0]:g}, {REWARD_RANGE[1]:g}] is that large: the Q values diverged) in "
+            f"{len(hit)} of {len(first)} runs"
             + (f", first at minibatch {', '.join(map(str, hit))}" if hit else "")
             + f"; median RMSE at the first minibatch {first_rmse:.3g}, at the last {last_rmse:.3g} (over the runs still "
             f"learning; NaN: none)"

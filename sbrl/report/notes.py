@@ -39,7 +39,7 @@ NAMING = re.compile("|".join([
     r"\b[A-Z][A-Za-z]+-v\d+\b",                                  # gymnasium ids (LunarLander-v3)
     r"\b[Bb]ox2[Dd]\b", r"\b\d-D\b",                             # names: Box2D, a 2-D arm
     r"`[^`]*`",                                                  # code: a command, a config key
-    r"1 − γ", r"2b \+ 1", r"\bb/10\b", r"\bt ?\+ ?1\b", r"\bv = 0\b",  # the equations' own constants
+    r"1/\(1 − γ\)", r"1 − γ", r"1/β", r"2b \+ 1", r"\bb/10\b", r"\bt ?\+ ?1\b", r"\bv = 0\b",  # the equations' own constants
 ]))
 #: a piece that is one identifier with digits (an arm ``n101``, a metric ``task1_steps``)
 IDENTIFIER = re.compile(r"\s*[A-Za-z_][A-Za-z_.]*[0-9][A-Za-z0-9_.]*\s*")
