@@ -224,7 +224,7 @@ def evidence_notes(runs) -> str:
                 f"{', '.join(f'{100 * v:.0f}%' for v in last)}).")
         if crash is not None:
             line += (f" Practice: {100 * crash.mean():.1f}% of the samples in episodes that end in a crash (terminal "
-                     f"reward −100); {crashes.sum():.0f} of the {episodes.sum():.0f} practice episodes that ended "
+                     f"reward {CRASH_REWARD:g}); {crashes.sum():.0f} of the {episodes.sum():.0f} practice episodes that ended "
                      f"crashed (all runs)"
                      + ("" if exact is None or exact.all() else "; the replay of the practice did not match in "
                         f"{int((exact == 0).sum())} runs") + ".")
@@ -269,7 +269,7 @@ def protocol_line(runs, curves) -> str:
              f"{counted(runs.param('evaluation.n_start_states', a), 'reset seed')} of at most "
              f"{runs.param('evaluation.max_steps', a)} steps" for a in ARMS if a in curves]
     return (f"- {'; '.join(parts)}. Discount {runs.param('agent.discount')}, c = {runs.param('agent.blend_c')}, "
-            f"ε from 1 to 0.1 exponentially over the run.")
+            f"ε from {runs.param('exploration.start')} to {runs.param('exploration.end')} exponentially over the run.")
 
 
 def claims(curves):

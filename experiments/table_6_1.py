@@ -78,6 +78,8 @@ PAPER_NOTES = """\
 
 #: the text's training accuracies, of 100 (table 6.1)
 TEXT = {"LDA": 63, "QDA": 69, "linear logistic regression": 74, "nonlinear logistic regression": 100}
+#: the runs the text's accuracies are counted over
+TEXT_RUNS = 100
 
 
 def feature_names() -> List[str]:
@@ -221,13 +223,14 @@ def notes(runs, reward, label, table, split=None) -> str:
              f"- {n} runs; average reward (greedy, last {END} minibatches) {reward.mean():.3f} (runs "
              f"{reward.min():.3f}–{reward.max():.3f}); label (> {SUCCESS:g}) true in {k} of {n}; majority-class rate "
              f"{pct(majority)}.",
-             "", f"| classifier | the text (training, of 100) | training accuracy | stratified {CV_FOLDS}-fold CV accuracy |",
+             "", f"| classifier | the text (training, of {TEXT_RUNS}) | training accuracy | stratified {CV_FOLDS}-fold CV "
+             "accuracy |",
              "|:--|--:|--:|--:|"]
     for row in table.itertuples(index=False):
         lines.append(f"| {row.classifier} | {row.text_of_100} | {pct(row.training_accuracy)} | {pct(row.cv_accuracy)} |")
     if k in (0, n):
         lines += ["", f"- Every run is on one side of {SUCCESS:g}: one class, nothing to separate; every classifier "
-                      "is the constant prediction of it (100% above)."]
+                      f"is the constant prediction of it ({pct(1.0)} above)."]
     if split is not None:
         level, split_table = split
         lines += ["", f"- The features against a label that does split these runs (not the text's; no claim rests on "
