@@ -19,7 +19,7 @@ run = _qmap.run  # the job: Q on a grid from fig-4.3's agent
 #: the dissertation's agent keeps 12 RVs (§4.3, p. 62); "about a dozen": a mean count
 #: within a factor FACTOR of DOZEN
 DOZEN, FACTOR = 12.0, 2.0
-#: the dissertation's 12 RVs per action, for −1, 0 and +1 (§4.3)
+#: how the dissertation's 12 RVs split over the actions −1, 0 and +1 (§4.3)
 PAPER_PER_ACTION = (3, 5, 4)
 #: its 12 = 3 + 5 + 4 RVs cover all three actions: RVs for every action in at least this
 #: share of the runs

@@ -65,4 +65,4 @@ def share_notes(data, actions) -> str:
         share = data[f"share_action_{a:g}"]
         parts.append(f"{_qmap.action_name(a)} {share.mean():.0%} (seeds {share.min():.0%}–{share.max():.0%})")
     return (f"Share of the state grid where each action is greedy, mean over the {len(data)} seeds: "
-            + ", ".join(parts) + ". The text states no claim for this figure that its runs can check.")
+            + ", ".join(parts) + ".")

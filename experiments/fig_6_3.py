@@ -58,6 +58,7 @@ REWARD_RANGE = (-1.0, 1.0)
 #: the weight magnitude above which a basis counts as active (section 6.4's "weights greater than
 #: 1.0 × 10⁻⁵ in magnitude"): the default of the target FA's n_active, which the job logs
 ACTIVE = inspect.signature(KernelExpansion.n_active).parameters["threshold"].default
+ACTIVE_TEXT = np.format_float_scientific(ACTIVE, trim="-", exp_digits=1)  # "1e-5"
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
 PAPER_NOTES_RUNS = ("the 50 paper runs (4 arms × 10 seeds, and fRVM-RL's 10 under practice_velocity_env) of "
@@ -260,7 +261,7 @@ def practice_summary(runs, arm: str = "frvm", label: Optional[str] = None) -> st
                     f"{100 * basis_in.mean():.1f}% (a basis outside them is a feature of states the agent never visits).")
     active = col("final_n_active_rv")
     if active is not None:
-        rows.append(f"- Active bases (|w| > {ACTIVE:g}) after RL: {active.mean():.1f} of {n_basis.mean():.1f} "
+        rows.append(f"- Active bases (|w| > {ACTIVE_TEXT}) after RL: {active.mean():.1f} of {n_basis.mean():.1f} "
                     f"(runs {active.min():.0f}–{active.max():.0f}).")
     return "\n".join(rows)
 
@@ -333,7 +334,7 @@ def plot_bases(ax, history) -> None:
         if arm in n_rv:
             plot_band(ax, *n_rv[arm], label=LABELS[arm], color=COLORS[arm])
     if "frvm" in active:
-        plot_band(ax, *active["frvm"], label=f"{LABELS['frvm']}: active |w| > {ACTIVE:g}", color=COLORS["frvm"])
+        plot_band(ax, *active["frvm"], label=f"{LABELS['frvm']}: active |w| > {ACTIVE_TEXT}", color=COLORS["frvm"])
     if "frvm" in n_rv:
         steps, values = n_rv["frvm"]
         ax.plot(steps, values.mean(axis=0), color=COLORS["frvm"], linestyle=":", label=f"{LABELS['frvm']}: basis")

@@ -33,7 +33,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-from experiments.fig_6_3 import ACTIVE
+from experiments.fig_6_3 import ACTIVE_TEXT
 from experiments.fig_6_3 import run  # noqa: F401  (the job: practice + fRVM-RL)
 
 CLAIMS = ("C-6.5-more-rvs", "C-6.5-fewer-active", "C-6.5-random-more")
@@ -146,7 +146,7 @@ def report(runs):
         ax.set_ylim(bottom=0)
         twin = ax.twinx()
         twin.plot(gammas, mean["basis"], "-.", marker="s", color="tab:green", label="bases after practice")
-        twin.plot(gammas, mean["active"], "--", marker="^", color="tab:red", label=f"active bases after RL (|w| > {ACTIVE:g})")
+        twin.plot(gammas, mean["active"], "--", marker="^", color="tab:red", label=f"active bases after RL (|w| > {ACTIVE_TEXT})")
         twin.set_ylabel("number of bases", fontsize=8.5)
         twin.tick_params(labelsize=8)
         twin.set_ylim(bottom=0)
@@ -233,7 +233,7 @@ def claims(values) -> list:
             "; ".join(f"{LABELS[o]}: " + ", ".join(f"{values[(o, g)]['active'].mean():.1f}" for g in grid(o))
                       for o in dyn),
             evidence=Evidence(statistic="for each dynamics option, Spearman's rank correlation between γ_k and the mean "
-                                        f"active bases (|w| > {ACTIVE:g}) after RL; the larger over the two",
+                                        f"active bases (|w| > {ACTIVE_TEXT}) after RL; the larger over the two",
                               samples=tuple(values[k]["active"] for k in keys), fn=fewer)))
     else:
         out.append(Claim("C-6.5-fewer-active", "with dynamic sampling the active RVs fall as γ_k grows",
