@@ -7,8 +7,8 @@ PY     := $(VENV)/bin/python
 PROFILE ?= paper
 JOBS   ?= $(shell nproc 2>/dev/null || echo 2)
 PORT   ?= 5000
-# Figures in dissertation order; each has conf/experiment/<id with _>.yaml.
-FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 table-4.1 fig-4.6 fig-4.7 fig-4.8 fig-4.9 fig-5.2 fig-5.5 fig-5.6 fig-5.7 fig-6.2 fig-6.3 fig-6.4 fig-6.5 table-6.1 box2d-practice
+# Figures in dissertation order (CATALOGUE.md's); each has conf/experiment/<id with _>.yaml.
+FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 fig-4.6 fig-4.7 table-4.1 fig-4.8 fig-4.9 fig-5.2 fig-5.5 fig-5.6 fig-5.7 fig-6.2 fig-6.3 fig-6.4 box2d-practice fig-6.5 table-6.1
 
 SWEEP = $(PY) -m sbrl -m hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS) profile=$(PROFILE)
 experiment_of = $(subst .,_,$(subst -,_,$(1)))
@@ -67,9 +67,10 @@ study-%: setup  ## study-fig_6_2_gamma: a study's sweep (conf/study/) and baseli
 	$(PY) -m sbrl.report $$($(PY) -c 'from sbrl.report.studies import figure_of; print(figure_of("$*"))') --profile $(PROFILE)
 
 # Paper reports go to reports/ (a figure without paper runs keeps its committed report),
-# smoke reports (PROFILE=smoke) to outputs/smoke-reports/.
-report: setup  ## every figure's report from the store (paper: reports/, smoke: outputs/smoke-reports/)
-	$(PY) -m sbrl.report --all --profile $(PROFILE)
+# smoke reports (PROFILE=smoke) to outputs/smoke-reports/; the index (README.md, overview.png)
+# is then rewritten from every figure's claims.csv.
+report: setup  ## every figure's report from the store (paper: reports/, smoke: outputs/smoke-reports/), then the index
+	$(PY) -m sbrl.report --all --index --profile $(PROFILE)
 
 # The MLflow UI on the local store, bound to this machine only.
 mlflow-ui: setup  ## the MLflow UI on the local store, http://127.0.0.1:PORT

@@ -15,21 +15,12 @@ import numpy as np
 from experiments import _qmap
 
 CLAIMS = ("C-4.8-few-snapshots",)
-#: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
-PAPER_NOTES_RUNS = "the 10 paper runs of 2026-12-16 on fig-4.3's primary-reading RVM-RL agents (commit c7b0cee)"
-PAPER_NOTES = """\
-- **Not a dozen snapshots**: the final target FA has 88 RVs on average (32 + 25 + 30 over the
-  three actions, every action in every run; 69-106 per run), against the dissertation's 12
-  (3 + 5 + 4). Under the primary reading the accumulated snapshot memory is transferred to
-  every minibatch RVM as initial bases and training data, and the RVM keeps many of them;
-  with the latest RVM's RVs only (fig-4.3's `transfer_latest` reading) the FA ends with
-  about 20 RVs, nearer the dissertation's count.
-"""
 run = _qmap.run  # the job: Q on a grid from fig-4.3's agent
-ACTION_NAMES = {-1.0: "left (-1)", 0.0: "no action (0)", 1.0: "right (+1)"}
 #: the dissertation's agent keeps 12 RVs (§4.3, p. 62); "about a dozen": a mean count
 #: within a factor FACTOR of DOZEN
 DOZEN, FACTOR = 12.0, 2.0
+#: how the dissertation's 12 RVs split over the actions −1, 0 and +1 (§4.3)
+PAPER_PER_ACTION = (3, 5, 4)
 #: its 12 = 3 + 5 + 4 RVs cover all three actions: RVs for every action in at least this
 #: share of the runs
 SPREAD = 0.5
@@ -44,24 +35,31 @@ def dozen_margin(mean_rv: float) -> float:
 def report(runs):
     import matplotlib.pyplot as plt
     import pandas as pd
+    from matplotlib.ticker import MaxNLocator
 
-    from sbrl.report import Claim, Evidence, PaperNotes, Rendered
+    from sbrl.report import Claim, Evidence, Rendered
     from sbrl.report.verdicts import margins
 
     first = runs.frame.iloc[0]
     q = runs.npz(first.run_id, "qmap")
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), sharey=True)
+    # one colour scale for the three actions, so that their surfaces compare; one colorbar
+    low, high = float(q["Q"].min()), float(q["Q"].max())
+    levels = np.linspace(low, high if high > low else low + 1.0, 21)  # (a flat Q: one colour)
+    fig, axes = plt.subplots(1, 3, figsize=(9.2, 3.9), sharey=True, layout="constrained")
     for k, ax in enumerate(axes):
         a = float(q["action_values"][k])
-        cs = ax.contourf(q["positions"], q["velocities"], q["Q"][k], levels=20, cmap="viridis")
-        fig.colorbar(cs, ax=ax)
+        cs = ax.contourf(q["positions"], q["velocities"], q["Q"][k], levels=levels, cmap="viridis")
         mine = np.isclose(q["centres"][:, -1], a) if len(q["centres"]) else np.zeros(0, bool)
-        ax.scatter(q["centres"][mine, 0], q["centres"][mine, 1], color="white", edgecolor="k", s=45)
-        ax.set_title(f"({'abc'[k]}) {ACTION_NAMES.get(a, a)}: {int(mine.sum())} RVs")
+        ax.scatter(q["centres"][mine, 0], q["centres"][mine, 1], color="white", edgecolor="k", s=22, linewidth=0.7)
+        ax.set_title(f"({'abc'[k]}) {_qmap.action_name(a)}: {int(mine.sum())} RVs", fontsize=9)
         ax.set_xlabel("position")
+        ax.tick_params(labelsize=8)
     axes[0].set_ylabel("velocity")
-    fig.suptitle(f"fig-4.8: Q(s, a) of RVM-RL on mountain car with its RVs (seed {first.seed}, {runs.profile})")
-    fig.tight_layout()
+    fig.suptitle(f"fig-4.8: Q(s, a) of RVM-RL on mountain car with its RVs (white); seed {first.seed}, the first of "
+                 f"{runs.frame.seed.nunique()} ({runs.profile})", fontsize=10)
+    bar = fig.colorbar(cs, ax=list(axes), fraction=0.03, pad=0.01, ticks=MaxNLocator(6))
+    bar.set_label(_qmap.Q_LABEL, fontsize=8)
+    bar.ax.tick_params(labelsize=8)
 
     cols = sorted(c for c in runs.frame.columns if c.startswith("metrics.n_rv")) + ["metrics.actions_with_rvs"]
     data = runs.frame[["seed", *cols]].rename(columns=lambda c: c.replace("metrics.", ""))
@@ -79,5 +77,11 @@ def report(runs):
                   "of runs", evidence=evidence,
                   note=f"RVs per run: {', '.join(f'{v:.0f}' for v in n_rv)}; {int(all_three.sum())} of "
                        f"{len(all_three)} runs have RVs for all three actions")
-    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim],
-                    paper_notes=PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS))
+    counts = " + ".join(f"{data[f'n_rv_action_{k}'].mean():.0f}" for k in range(3))
+    notes = (f"The final target FA has {n_rv.mean():.0f} RVs on average ({counts} over the three actions; "
+             f"{n_rv.min():.0f}–{n_rv.max():.0f} per run; every action has RVs in {all_three.mean():.0%} of the runs), "
+             f"against the dissertation's {DOZEN:g} ({' + '.join(f'{n:g}' for n in PAPER_PER_ACTION)}). Under the "
+             "primary reading the accumulated snapshot memory is transferred to every minibatch RVM as initial bases "
+             "and training data, and the RVM keeps many of them; fig-4.3's `transfer_latest` reading (the latest "
+             "RVM's RVs only) shows in fig-4.3's report how many RVs the FA ends with then.")
+    return Rendered(figure=fig, data=pd.DataFrame(data), claims=[claim], notes=notes)

@@ -26,10 +26,14 @@ action." One job (one seed) runs the whole protocol:
 
 Choices where the text is silent: the tasks and the alternating run have fig-5.5's 200
 episodes each; the goal enters the input standardised like the arm's positions (the env's
-normalisation bounds, x in [−2, 14], y in [−8, 8]: the two goals' kernel factor is
-exp(−10 · (4/16)²) = 0.54, so what the arm learned for one goal carries over to the other);
-the transferred model is the plain union of the two tasks' RVs (no basis is shared: their
-goal columns differ).
+normalisation bounds, x in [−2, 14], y in [−8, 8], by sbrl's standardisation √12/(upper −
+lower) per unit). The two goals' kernel factor is then exp(−γ_k (4 · √12/16)²) = exp(−7.5),
+about 5e-4 (:func:`goal_kernel_factor` computes it with sbrl's own RBFKernel, and the report
+prints it): the goal input nearly separates the two goals, so an RV learned for one goal
+adds almost nothing to Q at the other, and the transferred model holds two nearly separate
+policies. Scaling by the two goals' own range (y in [−2, 2])
+would separate them completely (exp(−120)). The transferred model is the plain union of
+the two tasks' RVs (no basis is shared: their goal columns differ).
 
 C-5.7-transfer ("it quickly discovers good continuous actions and a near-optimal policy that
 reaches the goals quickly") is read as the policy reaching both goals at the end: each run's
@@ -75,9 +79,10 @@ PAPER_NOTES = """\
   (4, −2) (a pilot outside these runs, seed 0 start). RV sampling (eq. 5.2) only revisits
   the actions already stored, so a task whose goal no early action touches has no success to
   build on, as in fig-5.5.
-- The goal kernel (the primary reading: the goal standardised like the arm's positions, the
-  two goals' factor 0.54) cannot change this verdict: the (4, −2) task has no policy to carry
-  over. The other reading (the goals' own range) was not run.
+- The goal kernel (the goal standardised like the arm's positions; its factor between the two
+  goals is in the notes above, computed from the code) cannot change this verdict: the
+  (4, −2) task has no policy to carry over. The other scaling (the goals' own range) was not
+  run.
 """
 
 
@@ -140,6 +145,73 @@ def run(cfg: DictConfig, run) -> None:
 
 
 # ----- the report ----------------------------------------------------------------------
+def goal_bounds(goals) -> tuple:
+    """(lower, upper) of the goal's two input columns: the octopus env's own normalisation
+    bounds for the appended goal (those of the arm's positions), as the agent's kernel gets
+    them (:func:`experiments.fig_5_5.state_action_bounds`)."""
+    from sbrl.envs.octopus_arm import OctopusArmEnv
+
+    low, high = OctopusArmEnv(goals=goals, goal_in_obs=True).state_bounds
+    return tuple(low[-2:]), tuple(high[-2:])
+
+
+def goal_kernel_factor(goals, gamma: float, bounds=None) -> float:
+    """The factor k_g(g1, g2) the goal columns put on the kernel between a sample with the first
+    goal and one with the second, the rest of the two inputs equal: sbrl's RBFKernel of width
+    ``gamma`` on the goals standardised by ``bounds`` (default: the env's, :func:`goal_bounds`).
+    With ``bounds="goals"`` the goals are standardised by their own range, a column where they
+    agree left out (it adds nothing to the distance)."""
+    from sbrl.kernels import RBFKernel
+
+    g = np.asarray(goals, dtype=float)[:2]
+    if bounds == "goals":
+        differ = g.max(axis=0) > g.min(axis=0)
+        g = g[:, differ]
+        bounds = (tuple(g.min(axis=0)), tuple(g.max(axis=0)))
+    elif bounds is None:
+        bounds = goal_bounds(goals)
+    return float(RBFKernel(gamma=gamma, bounds=bounds)(g[:1], g[1:])[0, 0])
+
+
+def configured_goals(runs) -> list:
+    """The (x, y) goals of the runs' env config, in the order the episodes take them; [] if
+    the config is not logged."""
+    import json
+
+    try:
+        return [(float(x), float(y)) for x, y in json.loads(runs.param("env.kwargs.goals"))]
+    except (TypeError, ValueError):
+        return []
+
+
+def goal_names(runs):
+    """y → "(x, y)", the goal a run's logged ``goal_y`` stands for (x as "x" if the runs'
+    config is not logged)."""
+    by_y = {y: x for x, y in configured_goals(runs)}
+    return lambda y: f"({by_y[float(y)]:g}, {float(y):g})" if float(y) in by_y else f"(x, {float(y):g})"
+
+
+def goal_kernel_notes(runs) -> str:
+    """The goal kernel's factor between the run's two goals, computed from the code (the
+    env's bounds and sbrl's kernel) and the runs' logged γ_k and goals."""
+    import json
+
+    try:
+        goals = json.loads(runs.param("env.kwargs.goals"))
+        gamma = float(runs.param("fa.gamma"))
+    except (TypeError, ValueError):
+        return ""
+    if len(goals) < 2:
+        return ""
+    (lo, hi), labels = goal_bounds(goals), [f"({x:g}, {y:g})" for x, y in goals[:2]]
+    primary, own = goal_kernel_factor(goals, gamma), goal_kernel_factor(goals, gamma, bounds="goals")
+    return (f"The goal in the input: standardised by the env's bounds (x in [{lo[0]:g}, {hi[0]:g}], "
+            f"y in [{lo[1]:g}, {hi[1]:g}]), the kernel (γ_k = {gamma:g}) between a sample with goal {labels[0]} "
+            f"and one with goal {labels[1]}, the state and action equal, is {primary:.2g} of its value "
+            f"for the same goal: an RV learned for one goal adds almost nothing to Q at the other. "
+            f"Standardised by the two goals' own range instead, the factor would be {own:.2g} (not run).")
+
+
 def per_goal_share(reached: np.ndarray, goal_y: np.ndarray, episodes: slice) -> np.ndarray:
     """(runs, goals): each run's share of the episodes in ``episodes`` with each goal (by its y,
     in increasing order) that reach it; NaN where a run has no such episode."""
@@ -168,13 +240,18 @@ def report(runs):
     reached = per_run(history, arm, "reached_goal")
     goal_y = per_run(history, arm, "goal_y")
     n_runs, n_ep = reward.shape
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
+    goal_name = goal_names(runs)
+    # the text's figure (the alternating run) across the top, the source tasks and the runs
+    # reaching each goal below: readable at a page's width
+    fig = plt.figure(figsize=(10, 7.2))
+    layout = fig.add_gridspec(2, 2)
+    axes = [fig.add_subplot(layout[1, 0]), fig.add_subplot(layout[0, :]), fig.add_subplot(layout[1, 1])]
     for i in range(1, n_tasks + 1):
         v = per_run(history, arm, f"task{i}_total_reward")
         if v.size:
             x = np.arange(1, v.shape[1] + 1)
             goal = per_run(history, arm, f"task{i}_goal_y")
-            name = f"task {i}, goal (4, {goal[0, 0]:g})" if goal.size else f"task {i}"
+            name = f"task {i}, goal {goal_name(goal[0, 0])}" if goal.size else f"task {i}"
             axes[0].plot(x, v.mean(axis=0), color=TASK_COLORS[i - 1], label=f"{name}: mean")
             axes[0].fill_between(x, v.min(axis=0), v.max(axis=0), color=TASK_COLORS[i - 1], alpha=0.12, linewidth=0)
     axes[0].set_title("the single-goal tasks (the RVs' source)", fontsize=9)
@@ -188,14 +265,16 @@ def report(runs):
     for j, y in enumerate(goals):
         mask = goal_y[0] == y
         axes[2].plot(x[mask], reached[:, mask].mean(axis=0), marker=".", linewidth=0.8,
-                     label=f"goal (4, {y:g}): share of runs reaching it")
+                     label=f"goal {goal_name(y)}: share of runs reaching it")
     axes[2].set_ylim(-0.05, 1.05)
     axes[2].set_title("alternating goals: runs reaching the episode's goal", fontsize=9)
     for ax, ylabel in zip(axes, ("total reward", "total reward", "share of runs")):
         ax.set_xlabel("episode")
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
-    fig.suptitle(f"fig-5.7: octopus arm, goal alternating (4, 2) / (4, -2) ({runs.profile}, {n_runs} runs)",
+    in_turn = configured_goals(runs) or [(None, y) for y in goals]  # the order the goals come in
+    fig.suptitle(f"fig-5.7: octopus arm, goal alternating {' / '.join(goal_name(y) for _, y in in_turn)} "
+                 f"({runs.profile}, {n_runs} runs)",
                  fontsize=10)
     fig.tight_layout()
     data = history.pivot_table(index=["arm", "seed", "step"], columns="key", values="value").reset_index()
@@ -207,7 +286,7 @@ def report(runs):
     transfer = Evidence(
         statistic=f"each run's smaller share, over the two goals, of its last {w} episodes with that goal that "
                   "reach it; mean over runs", samples=(both,), fn=lambda s: s.mean())
-    labels = [f"(4, {y:g})" for y in goals]
+    labels = [goal_name(y) for y in goals]
     claims = [Claim(
         "C-5.7-transfer", "after about 20 episodes of oscillation the policy reaches both goals",
         f"last {w} episodes: {both.mean():.2f} reach the goal for the worse goal of each run ("
@@ -215,13 +294,17 @@ def report(runs):
         f"{OSCILLATION}: " + ", ".join(f"{lab} {after[:, j].mean():.2f}" for j, lab in enumerate(labels)),
         evidence=transfer)]
     paper_notes = PaperNotes(PAPER_NOTES, runs=PAPER_NOTES_RUNS, commits=PAPER_NOTES_COMMITS) if PAPER_NOTES else None
-    return Rendered(figure=fig, data=data, claims=claims, notes=task_notes(history, arm, n_tasks, goals, final),
-                    paper_notes=paper_notes)
+    notes = "\n\n".join(t for t in (task_notes(history, arm, n_tasks, goals, final, goal_name), goal_kernel_notes(runs))
+                          if t)
+    return Rendered(figure=fig, data=data, claims=claims, notes=notes, paper_notes=paper_notes)
 
 
-def task_notes(history, arm: str, n_tasks: int, goals, final) -> str:
+def task_notes(history, arm: str, n_tasks: int, goals, final, goal_name) -> str:
+    """The tasks' and the alternating run's last episodes (the last :data:`WINDOW`, or all of a
+    shorter run: each part's own count is in its row), and each run's share per goal."""
     lines = ["## The source tasks and the transfer run", "",
-             "| run part | runs | last-10 steps | reached (last 10) | RVs at the end |", "|---|---|---|---|---|"]
+             "| run part | runs | last episodes | their steps | share reaching the goal | RVs at the end |",
+             "|---|---|---|---|---|---|"]
     for i in range(1, n_tasks + 1):
         steps = per_run(history, arm, f"task{i}_steps")
         if not steps.size:
@@ -230,14 +313,14 @@ def task_notes(history, arm: str, n_tasks: int, goals, final) -> str:
         reach = per_run(history, arm, f"task{i}_reached_goal")[:, -w:].mean()
         n_rv = per_run(history, arm, f"task{i}_n_rv")
         rv = f"{n_rv[:, -1].mean():.1f}" if n_rv.size else "–"
-        lines.append(f"| task {i} | {steps.shape[0]} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
+        lines.append(f"| task {i} | {steps.shape[0]} | {w} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
     steps = per_run(history, arm, "steps")
     n_rv = per_run(history, arm, "n_rv")
     w = min(WINDOW, steps.shape[1])
     reach = per_run(history, arm, "reached_goal")[:, -w:].mean()
     rv = f"{n_rv[:, -1].mean():.1f}" if n_rv.size else "–"
-    lines.append(f"| alternating | {steps.shape[0]} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
+    lines.append(f"| alternating | {steps.shape[0]} | {w} | {steps[:, -w:].mean():.0f} | {reach:.2f} | {rv} |")
     if final.size:
         lines += ["", "Per goal, each run's share of its last episodes with that goal that reach it: "
-                  + "; ".join(f"(4, {y:g}): " + ", ".join(f"{v:.1f}" for v in final[:, j]) for j, y in enumerate(goals))]
+                  + "; ".join(f"{goal_name(y)}: " + ", ".join(f"{v:.1f}" for v in final[:, j]) for j, y in enumerate(goals))]
     return "\n".join(lines)

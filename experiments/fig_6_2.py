@@ -42,7 +42,13 @@ def report(runs):
     from sbrl.report import Claim, Evidence, Rendered
 
     arms = runs.arms
-    fig, axes = plt.subplots(1, len(arms) + 1, figsize=(5.5 * (len(arms) + 1), 4.5))
+    # one panel per arm and one of the errors, two panels a row: readable at a page's width
+    ncols = 2
+    nrows = -(-(len(arms) + 1) // ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(9.5, 3.8 * nrows), squeeze=False)
+    axes = list(grid.flat)[:len(arms) + 1]
+    for ax in list(grid.flat)[len(arms) + 1:]:
+        ax.axis("off")
     rows = []
     for ax, arm in zip(axes, arms):
         first = runs.of_arm(arm).iloc[0]
@@ -59,7 +65,7 @@ def report(runs):
                    label=f"RVs ({len(rv)})")
         ax.set_title(f"{arm} (seed {first.seed})")
         ax.set_xlabel("x")
-        ax.legend(fontsize=7, loc="lower left")
+        ax.legend(fontsize=7, loc="upper right")
     ax = axes[-1]
     for i, arm in enumerate(arms):
         errors = runs.of_arm(arm)["metrics.final_rms"].to_numpy()
@@ -68,7 +74,8 @@ def report(runs):
         rows += [{"arm": arm, "seed": s, "final_rms": e, "final_n_rv": n}
                  for s, e, n in zip(runs.of_arm(arm)["seed"], errors, runs.of_arm(arm)["metrics.final_n_rv"])]
     ax.set_xticks(range(len(arms)), arms)
-    ax.set_ylabel("RMS error vs true curve (one dot per run, bar = mean)")
+    ax.set_ylabel("RMS error vs the true curve")
+    ax.set_title("final error: one dot per run, bar = mean", fontsize=10)
     fig.suptitle(f"fig-6.2: fixed-basis RVM on the sine curve ({runs.profile}, {len(runs)} runs)")
     fig.tight_layout()
     data = pd.DataFrame(rows)

@@ -27,6 +27,7 @@ Claims (thresholds in CATALOGUE.md):
 from __future__ import annotations
 
 import logging
+import inspect
 import warnings
 from typing import Optional
 
@@ -37,6 +38,7 @@ from tqdm import tqdm
 
 from experiments._rl import build_fa, build_heuristics, run_minibatch_job
 from experiments.fig_4_3 import COLORS as COLORS_4, FIT_KEYS, LABELS as LABELS_4, minibatch_xlabel, plot_iqm
+from sbrl.fa.target import KernelExpansion
 
 log = logging.getLogger(__name__)
 
@@ -50,6 +52,13 @@ TOL = 0.1    # "converges to good performance": within 10% of the worse arm's fi
 START = 5    # minibatches: "the starting points of the curves" are minibatches 1 .. START
 MAX_LISTED_DIMS = 8  # practice_summary lists each state dimension's diagnostics up to this many
 RV_RANGE = (12, 18)  # "10 repetitions ... different numbers of RVs, ranging from 12 to 18"
+#: the rewards of chapter 6's tasks lie in this range (mountain car −1 per step, pole balancing 0 or 1):
+#: no Q can exceed max |r| / (1 − γ)
+REWARD_RANGE = (-1.0, 1.0)
+#: the weight magnitude above which a basis counts as active (section 6.4's "weights greater than
+#: 1.0 × 10⁻⁵ in magnitude"): the default of the target FA's n_active, which the job logs
+ACTIVE = inspect.signature(KernelExpansion.n_active).parameters["threshold"].default
+ACTIVE_TEXT = np.format_float_scientific(ACTIVE, trim="-", exp_digits=1)  # "1e-5"
 
 #: Hand-written notes on the paper runs named in PAPER_NOTES_RUNS (rendered in paper reports only).
 PAPER_NOTES_RUNS = ("the 50 paper runs (4 arms × 10 seeds, and fRVM-RL's 10 under practice_velocity_env) of "
@@ -252,7 +261,7 @@ def practice_summary(runs, arm: str = "frvm", label: Optional[str] = None) -> st
                     f"{100 * basis_in.mean():.1f}% (a basis outside them is a feature of states the agent never visits).")
     active = col("final_n_active_rv")
     if active is not None:
-        rows.append(f"- Active bases (|w| > 1e-5) after RL: {active.mean():.1f} of {n_basis.mean():.1f} "
+        rows.append(f"- Active bases (|w| > {ACTIVE_TEXT}) after RL: {active.mean():.1f} of {n_basis.mean():.1f} "
                     f"(runs {active.min():.0f}–{active.max():.0f}).")
     return "\n".join(rows)
 
@@ -270,7 +279,7 @@ def divergence_note(runs, history, arm: str = "frvm") -> str:
     rmse = curves_by_arm(history, "train_rmse").get(arm)
     if rmse is None:
         return ""
-    bound = 1.0 / (1.0 - float(runs.param("agent.discount", arm, default="0")))
+    bound = max(abs(r) for r in REWARD_RANGE) / (1.0 - float(runs.param("agent.discount", arm, default="0")))
     steps, values = rmse
     first = [int(steps[np.flatnonzero(row > bound)[0]]) if (row > bound).any() else None for row in values]
     hit = [f for f in first if f is not None]
@@ -282,7 +291,8 @@ def divergence_note(runs, history, arm: str = "frvm") -> str:
         warnings.simplefilter("ignore", RuntimeWarning)  # a column of stopped runs only: NaN
         first_rmse, last_rmse = np.nanmedian(values[:, 0]), np.nanmedian(values[:, -1])
     return (f"- {LABELS.get(arm, arm)}'s fits: training RMSE on the Bellman targets above 1/(1 − γ) = {bound:g} (no Q "
-            f"with rewards in [−1, 1] is that large: the Q values diverged) in {len(hit)} of {len(first)} runs"
+            f"with rewards in [{REWARD_RANGE[0]:g}, {REWARD_RANGE[1]:g}] is that large: the Q values diverged) in "
+            f"{len(hit)} of {len(first)} runs"
             + (f", first at minibatch {', '.join(map(str, hit))}" if hit else "")
             + f"; median RMSE at the first minibatch {first_rmse:.3g}, at the last {last_rmse:.3g} (over the runs still "
             f"learning; NaN: none)"
@@ -324,7 +334,7 @@ def plot_bases(ax, history) -> None:
         if arm in n_rv:
             plot_band(ax, *n_rv[arm], label=LABELS[arm], color=COLORS[arm])
     if "frvm" in active:
-        plot_band(ax, *active["frvm"], label=f"{LABELS['frvm']}: active |w| > 1e-5", color=COLORS["frvm"])
+        plot_band(ax, *active["frvm"], label=f"{LABELS['frvm']}: active |w| > {ACTIVE_TEXT}", color=COLORS["frvm"])
     if "frvm" in n_rv:
         steps, values = n_rv["frvm"]
         ax.plot(steps, values.mean(axis=0), color=COLORS["frvm"], linestyle=":", label=f"{LABELS['frvm']}: basis")
@@ -340,7 +350,8 @@ def report(runs):
 
     history = runs.metric_history(["steps"] + HISTORY_KEYS)
     curves = curves_by_arm(history, "steps")
-    fig, (ax, ax_rv) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [2, 1]})
+    # the curves above the bases, one column: readable at a page's width
+    fig, (ax, ax_rv) = plt.subplots(2, 1, figsize=(9, 7.6), gridspec_kw={"height_ratios": [2, 1]})
     plot_curves(ax, curves)
     ax.set_xlabel(minibatch_xlabel(runs))
     ax.set_ylabel("steps to reach the goal (greedy)")

@@ -201,7 +201,9 @@ def test_paper_runs_are_used_when_both_exist(smoke_store, dirs, tmp_path, monkey
     if "| reading |" not in old_index:  # (figure, claim, dissertation, measured, verdict, scale, runs)
         old_rows = [" | ".join((p := r.split(" | "))[:2] + ["**primary**"] + p[2:4] + [""] + p[4:]) for r in old_rows]
     assert old_rows and all(r in index.splitlines() for r in old_rows)
-    unchanged = {k: v for k, v in before.items() if k.parts[0] not in (FIGURE, "README.md")}
+    # (the index, README.md and overview.png, is rewritten from every figure's claims.csv)
+    assert snapshot(reports)[Path("overview.png")] != before[Path("overview.png")]
+    unchanged = {k: v for k, v in before.items() if k.parts[0] not in (FIGURE, "README.md", "overview.png")}
     assert {k: v for k, v in snapshot(reports).items() if k in unchanged} == unchanged
 
     # the smoke runs still render, as smoke, to the smoke directory
@@ -217,7 +219,9 @@ def test_paper_notes_say_whether_they_describe_the_rendered_runs():
     runs = report.Runs(figure=FIGURE, profile="paper", frame=frame)
     assert runs.provenance() == "started 2026-12-15 to 2026-12-16 at commit ac8211a"
     same = report.PaperNotes("text", runs="the runs of commit ac8211a", commits=("ac8211a",))
-    assert report._paper_notes_origin(same, runs) == "*Written by hand for the runs rendered above: the runs of commit ac8211a.*"
+    assert report._paper_notes_origin(same, runs) == ("*Written by hand for the runs rendered above: the runs of commit "
+                                                      "ac8211a. A dated quote: its numbers were typed from those runs, "
+                                                      "not computed when this report was rendered.*")
     other = report.PaperNotes("text", runs="the runs of commit 7b862cf", commits=("7b862cf",))
     assert "out of date" in report._paper_notes_origin(other, runs)
     unknown = report.PaperNotes("text", runs="the runs of report commit 5f41f06")

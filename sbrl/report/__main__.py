@@ -1,7 +1,9 @@
 """``python -m sbrl.report FIGURE [FIGURE ...] [--profile paper|smoke] [--out DIR]``; ``--all``
 renders every figure. A figure is named by its id (``fig-3.1``) or its experiment's name
 (``fig_3_1``); an unknown one is an error (one line, exit status 2) before any is rendered.
-Reads MLflow only; see :mod:`sbrl.report`. Runs from a checkout (see :mod:`sbrl`).
+Reads MLflow only; see :mod:`sbrl.report`. ``--index`` rewrites the index (README.md and
+overview.png of the reports directory) from the figures' claims.csv, without the runs. Runs
+from a checkout (see :mod:`sbrl`).
 
 Paper reports (the default) go to reports/; a figure with no FINISHED paper runs is not
 rendered and its committed report stays as it is (one line says so). Smoke reports go to
@@ -19,11 +21,13 @@ from sbrl.report import (
     NoRuns,
     OutDirRefused,
     UnknownFigure,
+    _shown,
     experiment_modules,
     figure_id,
     not_rendered_message,
     output_dir,
     render,
+    write_index,
 )
 
 
@@ -42,6 +46,9 @@ def main(argv=None) -> int:
                         help="render a figure whose primary reading lacks some of the text's runs (the report "
                              "says which); without it such a figure is not rendered and its report stays as it is")
     parser.add_argument("--no-mlflow", action="store_true", help="do not log the report as an MLflow run")
+    parser.add_argument("--index", action="store_true",
+                        help="rewrite the index (README.md, overview.png) of the reports directory from the figures' "
+                             "claims.csv, without the runs (after rendering the figures named, if any)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="[%(name)s][%(levelname)s] %(message)s")
     for noisy in ("mlflow", "alembic", "matplotlib"):
@@ -52,8 +59,8 @@ def main(argv=None) -> int:
     except UnknownFigure as err:
         print(f"sbrl.report: error: {err}", file=sys.stderr)
         return 2
-    if not figures:
-        parser.error("name a figure (e.g. fig-3.1) or pass --all")
+    if not figures and not args.index:
+        parser.error("name a figure (e.g. fig-3.1), pass --all, or --index")
     try:
         out_dir = output_dir(args.profile, args.out)
     except OutDirRefused as err:
@@ -72,6 +79,9 @@ def main(argv=None) -> int:
         except LookupError as err:
             print(f"sbrl.report: error: {err}", file=sys.stderr)
             failed += 1
+    if args.index:
+        index = write_index(out_dir, scale=args.profile)
+        print(f"sbrl.report: wrote {_shown(index)} from the claims.csv in {_shown(out_dir)}/", file=sys.stderr)
     return 1 if failed else 0
 
 
