@@ -30,8 +30,10 @@ PAPER_RVS = {"orvm": 8, "borvm": 24, "morvm": 41}
 PAPER_NOTES_RUNS = ("the 90 paper runs (3 arms × 10 seeds × 3 readings) of 2026-12-15 at commit 727c4a0, and 90 "
                     "runs of the primary reading with seeds 10-39; checked against their re-run into an empty store "
                     "on 2026-12-23 at commit 3538cd4, which gives every number quoted here (its per-step errors "
-                    "within 7e-9 of theirs; the share of fits stopped by max_iter corrected on that day)")
-PAPER_NOTES_COMMITS = ("727c4a0", "3538cd4")
+                    "within 7e-9 of theirs; the share of fits stopped by max_iter corrected on that day), and "
+                    "their re-run into an empty store on 2026-12-24 at commits 84e3912 and edb3dee, whose "
+                    "claims.csv and data.csv are those of 2026-12-23 byte for byte")
+PAPER_NOTES_COMMITS = ("727c4a0", "3538cd4", "84e3912", "edb3dee")
 PAPER_NOTES = """\
 - **The order of the RV counts is too close to call; their size does not reproduce.** Our
   online RVMs end with 4.3 (oRVM), 4.8 (boRVM) and 12.5 (moRVM) RVs against the
