@@ -951,6 +951,12 @@ def write_index(out_dir: Union[str, Path, None] = None, scale: Optional[str] = N
                   "margin to its threshold divided by the claim's scale (the largest of |threshold| and the "
                   "interval's ends), so that 0 is the threshold and the right side is the claim's; the thin bar "
                   "below a row is the same claim on extra seeds."]
+    alone = sorted(out_dir.glob("studies/*/README.md"))
+    if alone:  # studies rendered from their pilot runs before their figure's report (studies.render_alone)
+        lines += ["", "## Studies rendered on their own", "",
+                  "Sweeps of settings the text leaves open, on pilot seeds (100 and up), rendered from their runs "
+                  "alone (`python -m sbrl.report.studies NAME`); they never change a verdict above.", ""]
+        lines += [f"- [{path.parent.name}]({path.relative_to(out_dir).as_posix()})" for path in alone]
     lines += ["", "## Every claim", "",
               "Each claim is checked under the primary reading of the text (bold) and under every "
               "alternative reading its figure runs (`reading` column; conf/reading/ quotes the sentence).", "",

@@ -304,7 +304,12 @@ def _plot(study: Study, data: pd.DataFrame, published: Dict[str, str], limits):
     claims = [c for c in study.claims if c in set(data["claim_id"])]
     has_diag = data["n_rv"].notna().any()
     n = len(claims) + bool(has_diag)
-    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 3.6), squeeze=False)
+    ncols = min(n, 2)  # two panels a row: readable at a page's width
+    nrows = -(-n // ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(5.4 * ncols, 3.9 * nrows), squeeze=False)
+    for ax in grid.flat[n:]:
+        ax.set_visible(False)
+    axes = [list(grid.flat)]
     values = list(dict.fromkeys(data["value"]))
     numeric = len(study.parameters) == 1 and all(_number(v) is not None for v in values)
     xs = [float(v) for v in values] if numeric else list(range(len(values)))
@@ -327,7 +332,7 @@ def _plot(study: Study, data: pd.DataFrame, published: Dict[str, str], limits):
         _x_axis(ax, study, values, xs, numeric, log_x)
         ax.legend(fontsize=7)
     if has_diag:
-        ax = axes[0][-1]
+        ax = axes[0][n - 1]
         rows = data.drop_duplicates("value")
         ax.plot([where[v] for v in rows["value"]], rows["n_rv"], "o-", color="tab:blue", label="ours (mean)")
         text = rows["text_n_rv"].dropna()
