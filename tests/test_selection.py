@@ -179,6 +179,10 @@ def test_a_study_with_baselines_compares_them_on_its_own_seeds(tmp_path, monkeyp
     readme = (target / "README.md").read_text()
     assert "compared with nn, gptd at the experiment's own config on the same seeds" in readme
     assert "4 runs on pilot seeds" in readme
+    # every primary claim that does not hold ends its note with the study's computed sentence
+    primary = claims[claims.primary & ~claims.extra_seeds.astype(bool)]
+    for row in primary.itertuples():
+        assert (f"Study `fig_4_3_gamma`: holds" in str(row.note)) == (row.verdict != "holds"), row
     rv = sensitivity.drop_duplicates("value")
     nearest = rv.loc[np.abs(np.log(rv["n_rv"] / 11.5)).idxmin(), "value"]
     assert f"- `rv_calibrated`: fa.gamma = {nearest} — the mean final RV count nearest the text's 11.5" in readme

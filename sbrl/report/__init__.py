@@ -629,6 +629,7 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
 
     limits = thresholds()
     studies = [render_study(study, every, module, limits) for study in studies_of(experiment)]
+    _end_notes_with_studies(parts[0].claims, studies)
 
     files = report_files(parts[0].rendered)  # checked before anything is written
     target = Path(out_dir) / figure
@@ -662,6 +663,21 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
 
 
 REPORT_FILES = ("figure.png", "data.csv", "claims.csv", "README.md")
+
+
+def _end_notes_with_studies(claims: pd.DataFrame, studies: Sequence) -> None:
+    """Each failing or inconclusive primary claim a study informs: its note ends with the
+    study's computed sentence (:func:`sbrl.report.studies.study_sentence`), in place."""
+    from sbrl.report.studies import study_sentence
+
+    for i, row in claims.iterrows():
+        if row["verdict"] == "holds":
+            continue
+        sentences = [study_sentence(st, row["claim_id"]) for st in studies]
+        sentences = [x for x in sentences if x]
+        if sentences:
+            note = row["note"] if isinstance(row["note"], str) else ""
+            claims.at[i, "note"] = " ".join([note, *sentences] if note else sentences)
 
 
 def report_files(rendered: Rendered) -> Dict[str, bytes]:

@@ -368,6 +368,31 @@ def _x_axis(ax, study, values, xs, numeric, log_x) -> None:
     ax.set_xlabel(study.parameter)
 
 
+def study_sentence(r: StudyRender, claim_id: str) -> str:
+    """The one sentence a failing or inconclusive claim's note ends with, computed from a
+    study's rows: where in the scanned range the claim holds on the pilot seeds, or that it
+    holds nowhere there (with the best value); "" if the study has no row of the claim."""
+    from sbrl.report import _num
+
+    rows = r.rows[(r.rows["claim_id"] == claim_id) & r.rows["statistic"].notna()]
+    if rows.empty:
+        return ""
+    s = r.study
+    held = rows[rows["verdict"] == "holds"]
+    seeds = _seeds_text(s.seeds)
+    if held.empty:
+        best = r.choices.get("pilot_tuned") if claim_id == s.claims[0] else None
+        if best is None:
+            return (f"Study `{s.name}`: holds nowhere in the scanned range of {s.parameter} "
+                    f"({', '.join(s.grid[s.parameters[0]]) if len(s.parameters) == 1 else 'its grid'}) "
+                    f"on the pilot seeds {seeds}.")
+        return (f"Study `{s.name}`: holds nowhere in the scanned range of {s.parameter} on the pilot seeds "
+                f"{seeds} (best: {best[2].split(' on seeds')[0]} at {s.parameter} = {best[0]}).")
+    values = ", ".join(held["value"])
+    return (f"Study `{s.name}`: holds on the pilot seeds {seeds} at {s.parameter} = {values} "
+            f"(of {len(rows)} values scanned); not yet confirmed on the paper seeds.")
+
+
 def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
     """The report's "Studies" section."""
     if not renders:
