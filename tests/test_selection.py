@@ -103,7 +103,7 @@ def test_a_study_renders_its_section_and_sensitivity_csv_and_no_verdict(store, t
         assert row.statistic == pytest.approx(rms["frvm"] / rms["rvm"], rel=1e-12)
         assert row.n_rv == pytest.approx(mine[mine.arm == "rvm"]["metrics.final_n_rv"].mean())
     readme = (after / "README.md").read_text()
-    assert f"## Studies" in readme and f"### Study `{STUDY}` (version 1)" in readme
+    assert "## Studies" in readme and f"### Study `{STUDY}` (version 1)" in readme
     assert (after / f"study-{STUDY}.png").stat().st_size > 0
     assert "8 runs of studies (rendered under Studies only)" in readme
     # the pilot protocol's choice: the value furthest to the claim's side (<= 1.5: the smallest ratio)
@@ -182,7 +182,7 @@ def test_a_study_with_baselines_compares_them_on_its_own_seeds(tmp_path, monkeyp
     # every primary claim that does not hold ends its note with the study's computed sentence
     primary = claims[claims.primary & ~claims.extra_seeds.astype(bool)]
     for row in primary.itertuples():
-        assert (f"Study `fig_4_3_gamma`: holds" in str(row.note)) == (row.verdict != "holds"), row
+        assert ("Study `fig_4_3_gamma`: holds" in str(row.note)) == (row.verdict != "holds"), row
     rv = sensitivity.drop_duplicates("value")
     nearest = rv.loc[np.abs(np.log(rv["n_rv"] / 11.5)).idxmin(), "value"]
     assert f"- `rv_calibrated`: fa.gamma = {nearest} — the mean final RV count nearest the text's 11.5" in readme

@@ -15,7 +15,7 @@ and up), are rendered in the report's Studies section only.
 
 A study's runs are selected by the same rule, with the study's own config
 (``study=<name>`` and the swept values) in place of the experiment's
-(:func:`sbrl.report.studies.study_runs`).
+(:func:`sbrl.report.studies.render_study`).
 """
 
 from __future__ import annotations

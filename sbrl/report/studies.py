@@ -380,17 +380,18 @@ def study_sentence(r: StudyRender, claim_id: str) -> str:
     s = r.study
     held = rows[rows["verdict"] == "holds"]
     seeds = _seeds_text(s.seeds)
+    scanned = ", ".join(dict.fromkeys(r.rows["value"]))
     if held.empty:
-        best = r.choices.get("pilot_tuned") if claim_id == s.claims[0] else None
-        if best is None:
-            return (f"Study `{s.name}`: holds nowhere in the scanned range of {s.parameter} "
-                    f"({', '.join(s.grid[s.parameters[0]]) if len(s.parameters) == 1 else 'its grid'}) "
-                    f"on the pilot seeds {seeds}.")
-        return (f"Study `{s.name}`: holds nowhere in the scanned range of {s.parameter} on the pilot seeds "
-                f"{seeds} (best: {best[2].split(' on seeds')[0]} at {s.parameter} = {best[0]}).")
-    values = ", ".join(held["value"])
-    return (f"Study `{s.name}`: holds on the pilot seeds {seeds} at {s.parameter} = {values} "
-            f"(of {len(rows)} values scanned); not yet confirmed on the paper seeds.")
+        from sbrl.report.verdicts import Threshold
+
+        side = Threshold.parse(str(rows["threshold"].iloc[0])).side
+        sign = 1.0 if side in (">", ">=") else -1.0
+        best = rows.iloc[int(np.argmax(sign * rows["statistic"].to_numpy(float)))]
+        return (f"Study `{s.name}`: holds nowhere in the scanned range of {s.parameter} ({scanned}) on the pilot "
+                f"seeds {seeds} (best: {_num(best['statistic'])} [{_num(best['ci_low'])}, {_num(best['ci_high'])}] "
+                f"at {s.parameter} = {best['value']}).")
+    return (f"Study `{s.name}`: holds on the pilot seeds {seeds} at {s.parameter} = {', '.join(held['value'])} "
+            f"(scanned: {scanned}); not yet confirmed on the paper seeds.")
 
 
 def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
