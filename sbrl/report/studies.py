@@ -64,17 +64,6 @@ class Study:
         return " × ".join(self.parameters)
 
 
-def _comment(path: Path) -> str:
-    lines = []
-    for line in path.read_text().splitlines():
-        if not line.startswith("#"):
-            break
-        text = line.lstrip("#").strip()
-        if not text.startswith("@package"):
-            lines.append(text)
-    return " ".join(lines)
-
-
 def _values(text) -> Tuple[str, ...]:
     """A sweep's comma list (``0.1,0.3,1``) or ``range(a,b)`` as override texts."""
     from sbrl.app import _expand
@@ -84,6 +73,8 @@ def _values(text) -> Tuple[str, ...]:
 
 def load_study(path: Path) -> Study:
     import yaml
+
+    from sbrl.app import _comment  # a config file's leading comment, as --help reads it
 
     data = yaml.safe_load(path.read_text()) or {}
     experiment = None
