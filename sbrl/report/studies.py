@@ -213,7 +213,7 @@ def render_study(study: Study, runs, module, limits) -> StudyRender:
     else:
         baselines = baselines.iloc[0:0]
     for combo in _product([study.grid[p] for p in study.parameters]):
-        match = np.array(mine["seed"].isin(study.seeds), dtype=bool)
+        match = np.array(mine["seed"].isin(study.seeds), dtype=bool) if len(mine) else np.zeros(0, dtype=bool)
         for column, value in zip(value_columns, combo):
             match &= (mine[column].map(lambda v, value=value: _same_value(v, value)).to_numpy()
                       if column in mine else False)
