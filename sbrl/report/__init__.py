@@ -716,18 +716,14 @@ def _unchanged_arms(experiment: str, runs: Runs, reading: str, arm_option=None) 
     """The arms of these runs that ``reading`` leaves as in the primary reading (their jobs
     were skipped; the primary runs stand in for them). ``arm_option`` maps an arm's name to
     its ``conf/arm/<experiment>/`` option where they differ (fig-6.5's ``random_g0.1``)."""
-    from sbrl.app import ConfigError, reading_changes
-
     if reading == PRIMARY:
         return []
+    expected = Expected(experiment, runs.profile, arm_option=arm_option)
     unchanged = []
     for arm in runs.arms:
-        try:
-            option = arm_option(arm) if arm_option is not None else arm
-            if not reading_changes(experiment, option, reading, runs.profile):
-                unchanged.append(arm)
-        except ConfigError:  # an arm that no longer exists: nothing stands in for it
-            continue
+        cfg = expected.config(arm, reading, 0)  # composed once per process (selection._composed)
+        if cfg is not None and not cfg.reading_changed:  # None: an arm that no longer exists
+            unchanged.append(arm)
     return unchanged
 
 

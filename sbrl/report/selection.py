@@ -20,6 +20,7 @@ A study's runs are selected by the same rule, with the study's own config
 
 from __future__ import annotations
 
+import functools
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
@@ -106,6 +107,17 @@ def differing_settings(row: pd.Series, expected: Dict[str, str]) -> str:
     return ", ".join(shown) or "settings not in its params"
 
 
+@functools.lru_cache(maxsize=1024)
+def _composed(overrides: Tuple[str, ...]):
+    """:func:`sbrl.app.compose_job` of these overrides, composed once per process (Hydra takes
+    about half a second a config; a report, or a test session rendering many, asks for the
+    same ones again). The config tree is read when first asked: a process that edits conf/
+    must call ``_composed.cache_clear()``. Callers set the seed before they hash."""
+    from sbrl.app import compose_job
+
+    return compose_job(list(overrides))
+
+
 class Expected:
     """Today's config of each (arm, reading, seed) of one experiment at one profile: composed
     once per (arm, reading) (:func:`sbrl.app.compose_job`), the seed set per run.
@@ -122,15 +134,14 @@ class Expected:
 
     def config(self, arm: str, reading: str, seed: int):
         """The composed config, or None if the arm or reading no longer composes."""
-        from sbrl.app import ConfigError, compose_job
+        from sbrl.app import ConfigError
 
         key = (arm, reading)
         if key not in self._composed:
             try:
                 option = self.arm_option(arm)
-                self._composed[key] = compose_job([f"experiment={self.experiment}",
-                                                   f"arm={self.experiment}/{option}", f"reading={reading}",
-                                                   f"profile={self.profile}", *self.extra])
+                self._composed[key] = _composed((f"experiment={self.experiment}", f"arm={self.experiment}/{option}",
+                                                 f"reading={reading}", f"profile={self.profile}", *self.extra))
             except (ConfigError, LookupError, ValueError):
                 self._composed[key] = None
         cfg = self._composed[key]
