@@ -199,12 +199,7 @@ def test_ctrl_c_on_a_joblib_sweep_leaves_no_run_running_and_names_the_killed_job
         while not (tmp_path / "sweep" / ".sbrl" / "sweep.json").exists():  # the store is ready
             assert process.poll() is None and time.time() < deadline, process.communicate()[1][-2000:]
             time.sleep(0.2)
-        while True:
-            assert process.poll() is None and time.time() < deadline, process.communicate()[1][-2000:]
-            running = [r for r in job_runs(uri, "fig-3.1") if r.info.status == "RUNNING" and r.data.metrics]
-            if len(running) == 2:
-                break
-            time.sleep(0.5)
+        running = _two_jobs_logging(process, uri, deadline)
         os.killpg(process.pid, signal.SIGINT)
         out, err = process.communicate(timeout=90)
     finally:
@@ -221,6 +216,17 @@ def test_ctrl_c_on_a_joblib_sweep_leaves_no_run_running_and_names_the_killed_job
     assert "Traceback" not in err and "leaked semaphore" not in err, err
 
 
+def _two_jobs_logging(process, uri: str, deadline: float) -> list:
+    """Wait until two of the sweep's fig-3.1 runs are RUNNING and have logged metrics (the
+    sweep still alive, before ``deadline``); returns those two runs."""
+    while True:
+        assert process.poll() is None and time.time() < deadline, process.communicate()[1][-2000:]
+        running = [r for r in job_runs(uri, "fig-3.1") if r.info.status == "RUNNING" and r.data.metrics]
+        if len(running) == 2:
+            return running
+        time.sleep(0.5)
+
+
 def test_a_worker_killed_outright_ends_the_sweep_with_its_jobs_killed_and_the_resume_line(tmp_path):
     """SIGKILL of one joblib worker (what the out-of-memory killer does): loky fails every job
     of the sweep, so the other running job ends its run KILLED with its metrics flushed before
@@ -233,12 +239,7 @@ def test_a_worker_killed_outright_ends_the_sweep_with_its_jobs_killed_and_the_re
                                start_new_session=True, text=True)
     try:
         deadline = time.time() + 180
-        while True:
-            assert process.poll() is None and time.time() < deadline, process.communicate()[1][-2000:]
-            running = [r for r in job_runs(uri, "fig-3.1") if r.info.status == "RUNNING" and r.data.metrics]
-            if len(running) == 2:
-                break
-            time.sleep(0.5)
+        running = _two_jobs_logging(process, uri, deadline)
         victim, survivor = running
         os.kill(tracking.run_pid(victim), signal.SIGKILL)
         out, err = process.communicate(timeout=120)
