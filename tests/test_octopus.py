@@ -189,6 +189,40 @@ def test_dorsal_and_ventral_are_mirror_images():
         np.testing.assert_allclose(m.ravel(), b, rtol=0, atol=1e-9)
 
 
+def test_a_lower_axis_moves_the_whole_motion_down():
+    # the reading arm_centred (axis_y = 0): below the surface the forces depend on differences
+    # of positions only, so the same actions give the default motion shifted by -1/2 in y
+    # (exact in the rest pose; then y near 1 and near 1/2 round differently, and 5 steps of 25
+    # RK4 substeps amplify that to about 1e-9, against state changes of about 0.3 per step)
+    rng = np.random.default_rng(3)
+    actions = rng.integers(0, 2, (5, 30)).astype(float)
+    up, down = make(), make(axis_y=0.0)
+    np.testing.assert_array_equal(down.unwrapped.state.reshape(22, 4)[:, 1] + 0.5,
+                                  up.unwrapped.state.reshape(22, 4)[:, 1])
+    for a in actions:
+        up.step(a)
+        down.step(a)
+        moved = down.unwrapped.state.reshape(22, 4).copy()
+        moved[:, 1] += 0.5
+        np.testing.assert_allclose(moved.ravel(), up.unwrapped.state, rtol=0, atol=1e-8)
+
+
+def test_a_centred_arm_sees_the_two_goals_of_fig_5_7_alike():
+    # (4, 2) and (4, -2) are 1.5 and 2.5 from the default axis y = 1/2, both 2 from y = 0
+    for axis, distances in ((0.5, (1.5, 2.5)), (0.0, (2.0, 2.0))):
+        env = make(axis_y=axis, goals=((4, 2), (4, -2)))
+        rest = env.unwrapped.node_positions()
+        axis_line = 0.5 * (rest[:N1, 1] + rest[N1:, 1])
+        np.testing.assert_array_equal(axis_line, axis)
+        assert tuple(abs(g[1] - axis) for g in env.unwrapped.goals) == distances
+
+
+@pytest.mark.parametrize("axis", [float("nan"), 7.5])
+def test_an_axis_off_the_position_bounds_is_refused(axis):
+    with pytest.raises(ValueError, match="axis_y"):
+        gym.make("sbrl/OctopusArm-v0", axis_y=axis)
+
+
 # ---- physics invariants -------------------------------------------------------------------------
 def test_zero_activation_motion_is_small_bounded_and_does_not_drift():
     states = run(np.zeros(30), 1000).reshape(1000, 22, 4)

@@ -40,28 +40,32 @@ RK4_SUBSTEPS = 25
 STEP_REWARD = -0.01
 GOAL_REWARD = 10.0
 DEFAULT_GOALS = ((4.0, 2.0),)
+#: The arm's axis at rest: the line y = 0.5 that U[i] = (i, 1) and L[i] = (i, 0) straddle, as
+#: in the RL-Competition model (``axis_y`` of the env; the reading ``arm_centred`` puts it at 0).
+AXIS_Y = 0.5
 #: Normalisation bounds (not enforced): positions x in [-2, 14], y in [-8, 8], velocities ±0.25.
 POSITION_BOUNDS = ((-2.0, 14.0), (-8.0, 8.0))
 VELOCITY_BOUND = 0.25
-#: The arm's workspace: the disc of this radius around the base midpoint (0, 0.5).  The farthest
+#: The arm's workspace: the disc of this radius around the base midpoint (0, axis_y).  The farthest
 #: any node gets is 13.04, under full transverse contraction (which stretches the arm; the radius
 #: leaves half a unit beyond it); random activations reach 11.0.  A goal outside it can never be
 #: touched and is refused.
-WORKSPACE_CENTRE = (0.0, 0.5)
+WORKSPACE_CENTRE = (0.0, AXIS_Y)
 WORKSPACE_RADIUS = 13.5
 
 _MUSCLES = ("dorsal", "transverse", "ventral")
 
 
-def initial_state(n_compartments: int = N_COMPARTMENTS) -> np.ndarray:
-    """The rest pose: U[i] = (i, 1), L[i] = (i, 0), zero velocity, in the env's state layout."""
+def initial_state(n_compartments: int = N_COMPARTMENTS, axis_y: float = AXIS_Y) -> np.ndarray:
+    """The rest pose: U[i] = (i, axis_y + ½), L[i] = (i, axis_y − ½), zero velocity, in the
+    env's state layout (the competition's U[i] = (i, 1), L[i] = (i, 0) at ``axis_y`` = 0.5)."""
     n1 = n_compartments + 1
     y = np.zeros(4 * 2 * n1)
     for i in range(n1):
         y[4 * i] = i
-        y[4 * i + 1] = 1.0
+        y[4 * i + 1] = axis_y + 0.5
         y[4 * (n1 + i)] = i
-        y[4 * (n1 + i) + 1] = 0.0
+        y[4 * (n1 + i) + 1] = axis_y - 0.5
     return y
 
 
@@ -90,7 +94,7 @@ def muscle_constants(y0: np.ndarray, n_compartments: int = N_COMPARTMENTS):
     return l0, ka, kp, kd
 
 
-def _check_goals(goals: Any) -> np.ndarray:
+def _check_goals(goals: Any, axis_y: float = AXIS_Y) -> np.ndarray:
     try:
         arr = np.asarray(goals, dtype=np.float64)
     except (TypeError, ValueError):
@@ -99,11 +103,12 @@ def _check_goals(goals: Any) -> np.ndarray:
         raise ValueError(f"goals must be a non-empty sequence of (x, y) pairs, e.g. ((4, 2),), got {goals!r}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"goals must be finite, got {goals!r}")
-    far = np.hypot(arr[:, 0] - WORKSPACE_CENTRE[0], arr[:, 1] - WORKSPACE_CENTRE[1]) > WORKSPACE_RADIUS
+    centre = (WORKSPACE_CENTRE[0], float(axis_y))
+    far = np.hypot(arr[:, 0] - centre[0], arr[:, 1] - centre[1]) > WORKSPACE_RADIUS
     if far.any():
         g = tuple(float(v) for v in arr[np.argmax(far)])
         raise ValueError(f"goal {g} is outside the arm's workspace (farther than {WORKSPACE_RADIUS:g} "
-                         f"from the base midpoint {WORKSPACE_CENTRE})")
+                         f"from the base midpoint {centre})")
     return arr
 
 
@@ -117,7 +122,9 @@ class OctopusArmEnv(gym.Env):
 
     Geometry.  22 nodes: an upper (dorsal) node U[i] and a lower (ventral) node L[i] for each
     cross-section i = 0..10; at rest U[i] = (i, 1), L[i] = (i, 0) (the arm lies straight to the
-    right, unit-square compartments) with zero velocity.  Compartment c = 0..9 is the
+    right, unit-square compartments, its axis y = ``axis_y`` = 0.5) with zero velocity; another
+    ``axis_y`` moves the whole rest pose to U[i] = (i, axis_y + ½), L[i] = (i, axis_y − ½)
+    (the reading ``arm_centred``: 0, the base midpoint at (0, 0)).  Compartment c = 0..9 is the
     quadrilateral U[c], U[c+1], L[c+1], L[c].  The pair i = 0 is the fixed base.  Node-pair
     masses ``NODE_PAIR_MASSES``, to the settings file's ten digits (both nodes of pair i have
     the same mass).
@@ -174,7 +181,7 @@ class OctopusArmEnv(gym.Env):
     env's ``np_random`` (``goal_order="random"``).  Figure 5.7 uses
     ``goals=((4, 2), (4, -2)), goal_in_obs=True``.  ``reset(options={"goal": (x, y)})`` sets
     the goal of one episode without advancing the cycle.  A goal must lie in the workspace, the
-    disc of radius ``WORKSPACE_RADIUS`` = 13.5 around the base midpoint (0, 0.5): the farthest
+    disc of radius ``WORKSPACE_RADIUS`` = 13.5 around the base midpoint (0, axis_y): the farthest
     a node gets is 13.04, under full transverse contraction; a goal beyond it is refused.
 
     Rendering: ``render_mode="rgb_array"`` draws the arm's compartments (shaded by their mean
@@ -202,6 +209,7 @@ class OctopusArmEnv(gym.Env):
         goals: Sequence[Sequence[float]] = DEFAULT_GOALS,
         goal_order: str = "cycle",
         goal_in_obs: bool = False,
+        axis_y: float = AXIS_Y,
         render_mode: str | None = None,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
@@ -209,12 +217,15 @@ class OctopusArmEnv(gym.Env):
         if goal_order not in ("cycle", "random"):
             raise ValueError(f"goal_order must be 'cycle' or 'random', got {goal_order!r}")
         self.render_mode = render_mode
-        self.goals = _check_goals(goals)
+        if not np.isfinite(axis_y) or abs(axis_y) > POSITION_BOUNDS[1][1] - 1.0:
+            raise ValueError(f"axis_y must be a finite y within the position bounds {POSITION_BOUNDS[1]}, got {axis_y!r}")
+        self.axis_y = float(axis_y)
+        self.goals = _check_goals(goals, self.axis_y)
         self.goal_order = goal_order
         self.goal_in_obs = bool(goal_in_obs)
         n = N_COMPARTMENTS
         n_nodes = 2 * (n + 1)
-        self._y0 = initial_state(n)
+        self._y0 = initial_state(n, self.axis_y)
         self._mass = np.array(NODE_PAIR_MASSES + NODE_PAIR_MASSES, dtype=np.float64)
         self.rest_areas = compartment_areas(self._y0, n)
         self._l0, self._ka, self._kp, self._kd = muscle_constants(self._y0, n)
@@ -261,7 +272,7 @@ class OctopusArmEnv(gym.Env):
             self._episode = 0
         goal = option(options, "goal")
         if goal is not None:
-            self.goal = _check_goals([goal])[0]
+            self.goal = _check_goals([goal], self.axis_y)[0]
         elif self.goal_order == "random":
             self.goal = self.goals[int(self.np_random.integers(len(self.goals)))].copy()
         else:
