@@ -53,6 +53,14 @@ def test_a_reading_applies_only_where_its_condition_and_keys_hold():
     assert changes("fig_3_4", "gptd", "guard_loose") == []
     # the walls are the env's: every arm of the marble figure, GPTD included
     assert changes("fig_3_4", "gptd", "walls_clipped") == ["env.kwargs.absorbing_walls"]
+    # a "+" key is added to an existing parent: the arm's pose, for the RV-sampling arms only
+    assert changes("fig_5_7", "rv_sampling", "arm_centred") == ["env.kwargs.axis_y"]
+    assert changes("fig_5_5", "rv_sampling", "arm_centred") == ["env.kwargs.axis_y"]
+    assert changes("fig_5_5", "rv_gradient", "arm_centred") == []
+    centred = app.compose_job(["experiment=fig_5_7", "arm=fig_5_7/rv_sampling", "reading=arm_centred"])
+    assert OmegaConf.to_container(centred.env.kwargs) == {"goals": [[4, 2], [4, -2]], "goal_in_obs": True, "axis_y": 0.0}
+    orphan = OmegaConf.create({"reading_when": {}, "reading_sets": {"+nowhere.axis_y": 0.0}, "env": {"kwargs": {}}})
+    assert apply_reading(orphan) == [] and "nowhere" not in orphan
     cfg = app.compose_job(["experiment=fig_3_3", "arm=fig_3_3/n101", "reading=chain_kernel_relative"])
     assert cfg.fa.bounds is None and cfg.reading == "chain_kernel_relative"
     primary = app.compose_job(["experiment=fig_3_3", "arm=fig_3_3/n101"])

@@ -36,4 +36,4 @@ hydra:
       arm: fig_5_5/rv_sampling,fig_5_5/nn_gradient,fig_5_5/rv_gradient
       seed: range(${scale.runs})
       # the readings that can change this figure's claims (conf/reading/; primary first)
-      reading: primary,rvm_bias
+      reading: primary,rvm_bias,arm_centred

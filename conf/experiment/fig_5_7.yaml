@@ -44,3 +44,5 @@ hydra:
     params:
       arm: fig_5_7/rv_sampling
       seed: range(${scale.runs})
+      # the readings that can change this figure's claims (conf/reading/; primary first)
+      reading: primary,arm_centred
