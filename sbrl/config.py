@@ -518,6 +518,10 @@ class Config:
     reading: str = "primary"
     reading_when: Dict[str, Any] = field(default_factory=dict)
     reading_sets: Dict[str, Any] = field(default_factory=dict)
+    #: A reading with a value per figure (the pilot protocol's ``pilot_tuned``): a list of
+    #: ``{when: ..., sets: ...}`` cases, each applied as ``reading_when``/``reading_sets``
+    #: are. None for every other reading (left out of the job's hash at None).
+    reading_cases: Optional[List[Dict[str, Any]]] = None
     #: Set by :func:`apply_reading`: the keys the reading changed (None: not applied yet).
     #: Bookkeeping, not part of the job's identity (left out of its hash and params).
     reading_changed: Optional[List[str]] = None
@@ -589,14 +593,28 @@ def apply_reading(cfg: DictConfig) -> List[str]:
     ``a.b`` exists, for a setting a config leaves at its default (``+env.kwargs.axis_y``: the
     envs' ``kwargs`` hold only what differs from the env's defaults). A reading that changes nothing leaves the job as its primary run: the
     runner skips it (:func:`sbrl.app.run_job`) and the report takes the primary run instead.
+    A reading with ``reading_cases`` applies each case's ``when``/``sets`` so, in order.
     The config records what was changed (``reading_changed``): applying again changes
     nothing more and returns the same keys."""
     if cfg.get("reading_changed") is not None:
         return list(cfg.reading_changed)
+    cases = [(_plain(cfg.get("reading_when")) or {}, _plain(cfg.get("reading_sets")) or {})]
+    cases += [(case.get("when") or {}, case.get("sets") or {}) for case in _plain(cfg.get("reading_cases")) or []]
     changed = []
-    when = _plain(cfg.get("reading_when")) or {}
+    for when, sets in cases:
+        changed += _apply_case(cfg, when, sets)
+    if "reading_changed" in cfg:
+        cfg.reading_changed = changed
+    return changed
+
+
+def _apply_case(cfg: DictConfig, when: Dict[str, Any], sets: Dict[str, Any]) -> List[str]:
+    """One case of a reading (:func:`apply_reading`): its ``sets`` where every ``when`` holds."""
+    changed = []
+    if when == {} and sets == {}:
+        return changed
     if all(_plain(OmegaConf.select(cfg, key, default=_ABSENT)) == wanted for key, wanted in when.items()):
-        for key, value in (_plain(cfg.get("reading_sets")) or {}).items():
+        for key, value in sets.items():
             append = key.startswith("+")
             key = key.removeprefix("+")
             current = OmegaConf.select(cfg, key, default=_ABSENT)
@@ -607,8 +625,6 @@ def apply_reading(cfg: DictConfig) -> List[str]:
                 continue
             OmegaConf.update(cfg, key, value, merge=False, force_add=append)
             changed.append(key)
-    if "reading_changed" in cfg:
-        cfg.reading_changed = changed
     return changed
 
 

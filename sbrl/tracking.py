@@ -210,7 +210,7 @@ def job_config(cfg: DictConfig) -> Dict[str, Any]:
 
 #: Options added after paper runs were stored, left out of a job's hash while they hold their
 #: default None ("as before"), so that adding an option does not make every stored run stale.
-OPTIONAL_KEYS = ("agent.transfer_tasks", "agent.task_episodes", "study")
+OPTIONAL_KEYS = ("agent.transfer_tasks", "agent.task_episodes", "study", "reading_cases")
 
 
 def config_hash(cfg: DictConfig) -> str:

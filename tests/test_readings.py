@@ -29,7 +29,7 @@ def test_each_reading_names_itself_and_quotes_its_sentence(reading):
         quoted = re.search(r'"[^"]{10,}"', text) or "The text is silent" in text
         assert quoted, f"{reading}: its comment neither quotes the sentence it reads nor says the text is silent"
         assert "Primary:" in text and "This reading:" in text, reading
-        assert spec.reading_sets, f"{reading} changes nothing"
+        assert spec.reading_sets or spec.get("reading_cases"), f"{reading} changes nothing"
 
 
 def test_every_swept_reading_exists_and_changes_some_arm_of_its_experiment():

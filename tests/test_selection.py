@@ -186,3 +186,40 @@ def test_a_study_with_baselines_compares_them_on_its_own_seeds(tmp_path, monkeyp
     rv = sensitivity.drop_duplicates("value")
     nearest = rv.loc[np.abs(np.log(rv["n_rv"] / 11.5)).idxmin(), "value"]
     assert f"- `rv_calibrated`: fa.gamma = {nearest} — the mean final RV count nearest the text's 11.5" in readme
+
+
+def test_the_derived_readings_are_current_and_chosen_on_pilot_seeds_only():
+    """conf/reading/pilot_tuned.yaml and rv_calibrated.yaml are what `python -m
+    sbrl.report.studies --derive` writes from the committed pilot results, and each case sets
+    the value the pilot protocol picks from them (sbrl.report.studies.choices)."""
+    import yaml
+
+    from sbrl.report import thresholds
+    from sbrl.report.studies import COMMITTED_STUDIES, choices, derived_readings, figure_of
+
+    derived = derived_readings()
+    for reading, text in derived.items():
+        committed = (app.CONF_DIR / "reading" / f"{reading}.yaml").read_text()
+        assert committed == text, f"conf/reading/{reading}.yaml is stale: run python -m sbrl.report.studies --derive"
+    for name in study_names():
+        path = COMMITTED_STUDIES / name / "sensitivity.csv"
+        if not path.exists():
+            continue
+        rows = pd.read_csv(path, dtype={"value": str})
+        assert rows["seeds"].map(lambda s: min(int(x) for x in str(s).replace("-", " ").split())).ge(100).all()
+        study = load_study(app.CONF_DIR / "study" / f"{name}.yaml")
+        for reading, (value, _, _) in choices(study, rows, thresholds()).items():
+            cases = yaml.safe_load(derived[reading])["reading_cases"]
+            mine = [c for c in cases if c["when"]["figure"] == figure_of(name)]
+            assert mine and all(c["sets"] == {study.parameters[0]: float(value)} for c in mine), (reading, mine)
+
+
+def test_a_derived_reading_changes_only_its_studys_arm():
+    # fig-4.3's kernel-width study: the RVM-RL arm at the chosen widths, NN and GPTD as published
+    for reading in ("pilot_tuned", "rv_calibrated"):
+        assert app.reading_changes("fig_4_3", "rvm", reading, profile="smoke") == ["fa.gamma"]
+        assert app.reading_changes("fig_4_3", "nn", reading, profile="smoke") == []
+    tuned = app.compose_job(["experiment=fig_4_3", "arm=fig_4_3/rvm", "reading=pilot_tuned"])
+    primary = app.compose_job(["experiment=fig_4_3", "arm=fig_4_3/rvm"])
+    assert tracking.config_hash(tuned) != tracking.config_hash(primary)
+    assert "reading_cases" not in tracking.job_config(primary) or primary.reading_cases is None

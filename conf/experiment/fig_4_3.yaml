@@ -40,4 +40,4 @@ hydra:
       arm: fig_4_3/rvm,fig_4_3/nn,fig_4_3/gptd
       seed: range(${scale.runs})
       # the readings that can change this figure's claims (conf/reading/; primary first)
-      reading: primary,tau_relative,target_last_rvm,transfer_latest,nn_reinit
+      reading: primary,tau_relative,target_last_rvm,transfer_latest,nn_reinit,pilot_tuned,rv_calibrated

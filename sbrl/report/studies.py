@@ -435,6 +435,91 @@ def study_markdown(r: StudyRender) -> List[str]:
 
 
 # --------------------------------------------------------------------------------------
+# The derived readings: ``python -m sbrl.report.studies --derive``
+# --------------------------------------------------------------------------------------
+#: The committed pilot results the derived readings are chosen from (``make study-<name>``
+#: renders a study; ``python -m sbrl.report.studies NAME --out reports/studies`` writes it here).
+COMMITTED_STUDIES = REPO_ROOT / "reports" / "studies"
+READING_DIR = REPO_ROOT / "conf" / "reading"
+#: What each derived reading interprets, for its file's leading comment.
+DERIVED_READINGS = {
+    "pilot_tuned": (
+        'The settings the text leaves open, chosen as the text chose its own: "The following parameters are '
+        'selected from pilot testing" and "gamma_k = 1.0 was the best from our pilot tests" (section 4.2.2, '
+        "pole balancing). Primary: the published setting, read on sbrl's standardised inputs. This reading: for "
+        "each study (conf/study/), the grid value whose runs on the pilot seeds (100 and up, never a verdict's "
+        "0-9) score best on the study's deciding claim, its first claim (the figure's main learning claim): "
+        "furthest to the claim's side of its threshold."),
+    "rv_calibrated": (
+        'The sparsity the text reports: "the mean and median of the number of RVs are 11.5 and 10.5" (Table 4.1, '
+        "section 4.3). Primary: the published setting. This reading: for each study whose diagnostic carries the "
+        "text's RV count, the grid value whose mean final RV count on the pilot seeds is nearest the text's, in "
+        "log ratio; the count is the study's diagnostic metric (n_rv: the target FA's bases, the snapshot bases "
+        "the text's Figure 4.8 plots). Its sparsity claims are calibrated on the count, not evidence of it."),
+}
+
+
+def _yaml_value(text: str):
+    import yaml
+
+    return yaml.safe_load(str(text))
+
+
+def derived_readings(limits=None) -> Dict[str, str]:
+    """The files conf/reading/<name>.yaml of the derived readings (``pilot_tuned``,
+    ``rv_calibrated``), as text: for each study with committed pilot results
+    (``reports/studies/<name>/sensitivity.csv``) one case per swept arm, when the job is of
+    the study's figure and arm, setting each parameter to the value :func:`choices` picks.
+    Their comments state each study's grid, every value's pilot statistic and RV count, the
+    rule and the choice: what the report would say, fixed where the sweep reads it."""
+    from sbrl.report import thresholds
+
+    limits = thresholds() if limits is None else limits
+    cases: Dict[str, List[str]] = {name: [] for name in DERIVED_READINGS}
+    comments: Dict[str, List[str]] = {name: [] for name in DERIVED_READINGS}
+    for name in study_names():
+        path = COMMITTED_STUDIES / name / "sensitivity.csv"
+        if not path.exists():
+            continue
+        study = load_study(STUDY_DIR / f"{name}.yaml")
+        rows = pd.read_csv(path, dtype={"value": str})
+        figure = figure_of(name)
+        decides = study.claims[0]
+        grid = rows[rows["claim_id"] == decides].drop_duplicates("value")
+        pilot = "; ".join(f"{r.value}: {r.statistic:.3g}" + ("" if pd.isna(r.n_rv) else f", {r.n_rv:.3g} RVs")
+                          for r in grid.itertuples(index=False))
+        for reading, (value, rule, why) in choices(study, rows, limits).items():
+            values = str(value).split(" × ")
+            sets = ", ".join(f"{p}: {_yaml_value(v)!r}" for p, v in zip(study.parameters, values))
+            for arm in study.arms:
+                cases[reading].append(f"  - when: {{figure: {figure}, arm: {arm}}}\n    sets: {{{sets}}}")
+            comments[reading].append(
+                f"Study {name} (v{study.version}, {path.relative_to(REPO_ROOT)}): {study.parameter} over "
+                f"{', '.join(grid['value'])} on seeds {grid['seeds'].iloc[0]}; {decides} statistic"
+                f"{' and mean final RVs' if grid['n_rv'].notna().any() else ''} per value: {pilot}. Rule: {rule}. "
+                f"Chosen: {study.parameter} = {value} ({why}).")
+    out = {}
+    for reading, text in DERIVED_READINGS.items():
+        head = [f"# {line}" for line in textwrap.wrap(text, 94)]
+        body = [f"# {line}" for c in comments[reading] for line in textwrap.wrap(c, 94)]
+        out[reading] = "\n".join(
+            ["# @package _global_", *head, "#", "# Written by `python -m sbrl.report.studies --derive` from the committed",
+             "# pilot results; do not edit by hand (tests/test_studies.py checks it is current).", *body,
+             f"reading: {reading}", "reading_cases:" + ("" if cases[reading] else " []"), *cases[reading]]) + "\n"
+    return out
+
+
+def write_derived_readings() -> List[Path]:
+    """Write :func:`derived_readings` to conf/reading/; returns the files written."""
+    written = []
+    for reading, text in derived_readings().items():
+        path = READING_DIR / f"{reading}.yaml"
+        path.write_text(text)
+        written.append(path)
+    return written
+
+
+# --------------------------------------------------------------------------------------
 # A study on its own: ``python -m sbrl.report.studies NAME``
 # --------------------------------------------------------------------------------------
 STUDY_OUTPUTS = REPO_ROOT / "outputs" / "studies"
@@ -479,12 +564,21 @@ def main(argv=None) -> int:
 
     require_checkout("sbrl.report.studies")
     parser = argparse.ArgumentParser(prog="python -m sbrl.report.studies",
-                                     description="Render one study from its runs alone (outputs/studies/NAME/).")
-    parser.add_argument("name", choices=study_names())
+                                     description="Render one study from its runs alone (outputs/studies/NAME/), "
+                                                 "or write the derived readings (--derive).")
+    parser.add_argument("name", nargs="?", choices=study_names())
     parser.add_argument("--profile", choices=("paper", "smoke"), default="paper")
     parser.add_argument("--out", default=None)
+    parser.add_argument("--derive", action="store_true",
+                        help="write conf/reading/pilot_tuned.yaml and rv_calibrated.yaml from reports/studies/")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
+    if args.derive:
+        for path in write_derived_readings():
+            print(f"wrote {path.relative_to(REPO_ROOT)}")
+        return 0
+    if args.name is None:
+        parser.error("a study NAME, or --derive")
     try:
         target = render_alone(args.name, args.profile, Path(args.out) if args.out else None)
     except NoRuns as err:

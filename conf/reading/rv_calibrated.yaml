@@ -1,0 +1,19 @@
+# @package _global_
+# The sparsity the text reports: "the mean and median of the number of RVs are 11.5 and 10.5"
+# (Table 4.1, section 4.3). Primary: the published setting. This reading: for each study whose
+# diagnostic carries the text's RV count, the grid value whose mean final RV count on the pilot
+# seeds is nearest the text's, in log ratio; the count is the study's diagnostic metric (n_rv:
+# the target FA's bases, the snapshot bases the text's Figure 4.8 plots). Its sparsity claims
+# are calibrated on the count, not evidence of it.
+#
+# Written by `python -m sbrl.report.studies --derive` from the committed
+# pilot results; do not edit by hand (tests/test_studies.py checks it is current).
+# Study fig_4_3_gamma (v1, reports/studies/fig_4_3_gamma/sensitivity.csv): fa.gamma over 0.01,
+# 0.0316, 0.1, 0.316, 1.0 on seeds 100-104; C-4.3-rvm-fewest-steps statistic and mean final RVs
+# per value: 0.01: -186, 6.8 RVs; 0.0316: -6.19, 29.4 RVs; 0.1: -174, 94.6 RVs; 0.316: 10.9, 146
+# RVs; 1.0: -31.9, 161 RVs. Rule: the mean final RV count nearest the text's 11.5 (in log
+# ratio). Chosen: fa.gamma = 0.01 (6.8 RVs on seeds 100-104).
+reading: rv_calibrated
+reading_cases:
+  - when: {figure: fig-4.3, arm: rvm}
+    sets: {fa.gamma: 0.01}
