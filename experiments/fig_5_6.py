@@ -189,20 +189,21 @@ def stage_episodes(run_id: str) -> List[int]:
     return sorted(int(m.group(1)) for m in map(STAGE_MODEL.match, names) if m)
 
 
-def summary(model, cfg) -> Dict[str, Dict[str, np.ndarray]]:
+def summary(model, env_cfg, max_steps: int) -> Dict[str, Dict[str, np.ndarray]]:
     patterns = patterns_of(model)
-    return {"patterns": patterns, "rollout": rollout(cfg.env, model, int(cfg.max_steps), patterns)}
+    return {"patterns": patterns, "rollout": rollout(env_cfg, model, max_steps, patterns)}
 
 
 def run(cfg, run) -> None:
     from sbrl import tracking
-    from sbrl.report.selection import source_run
+    from sbrl.report.selection import source_config, source_run
 
     source = source_run(cfg)  # fig-5.5's run of today's config of this arm, seed and reading
     source_id = source.info.run_id
     run.set_tag("sbrl.source_run", source_id)
     final = tracking.download_model(source_id, "target")
-    result = summary(final, cfg)
+    env_cfg = source_config(cfg).env  # the arm as the agent learned it (a reading may move it)
+    result = summary(final, env_cfg, int(cfg.max_steps))
     p, r = result["patterns"], result["rollout"]
     used = np.unique(r["chosen_pattern"][r["chosen_pattern"] >= 0])
     run.log_metrics(0, {"n_rv": len(p["labels"]), "n_rv_actions": float(p["n_distinct"]),
@@ -216,7 +217,7 @@ def run(cfg, run) -> None:
         model = tracking.download_model(source_id, f"target_ep{episode}")
         same = (np.array_equal(model.relevance_vectors_, final.relevance_vectors_)
                 and np.array_equal(model.coef_, final.coef_) and model.intercept_ == final.intercept_)
-        stage = result if same else summary(model, cfg)  # the last stage is the final FA
+        stage = result if same else summary(model, env_cfg, int(cfg.max_steps))  # the last stage is the final FA
         sp, sr = stage["patterns"], stage["rollout"]
         run.log_metrics(episode, {"stage_n_rv": len(sp["labels"]), "stage_n_rv_actions": float(sp["n_distinct"]),
                                   "stage_n_patterns": len(sp["counts"]), "stage_greedy_steps": float(sr["steps"]),

@@ -111,6 +111,7 @@ def other_readings(sv_counts, profile: str) -> str:
     store holds for the rvm arm (the RV count moves with how RVs are transferred)."""
     from sbrl.app import readings_of
     from sbrl.report import Evidence
+    from sbrl.report.studies import calibrated_note
     from sbrl.report.verdicts import interval
 
     lines = []
@@ -121,8 +122,9 @@ def other_readings(sv_counts, profile: str) -> str:
         rv = rvm["n_rv"].to_numpy(float)
         ev = Evidence(statistic="", samples=(sv_counts, rv), fn=median_ratio)
         lo, hi = interval(ev)
+        calibrated = calibrated_note(CLAIMS[0], reading, "")
         lines.append(f"- `{reading}`: RVs median {np.median(rv):.1f} (mean {rv.mean():.1f}, {len(rv)} runs), "
-                     f"median ratio {ev.value():.1f}x [{lo:.1f}, {hi:.1f}]")
+                     f"median ratio {ev.value():.1f}x [{lo:.1f}, {hi:.1f}]" + (f"; {calibrated}" if calibrated else ""))
     if not lines:
         return ""
     return ("\n## RVM-RL's RVs under fig-4.3's other readings\n\nThe claim above takes fig-4.3's primary reading. "

@@ -60,7 +60,7 @@ def run_job(cfg: DictConfig, overrides: Sequence[str] = (), hydra_job: bool = Fa
     from sbrl.progress import Job
     from sbrl.tracking import Interrupted, JobRun, signal_received
 
-    changed = apply_reading(cfg)
+    changed = job_reading_changes(cfg)
     job = Job.from_hydra(cfg, overrides) if hydra_job else Job(cfg, overrides)
     if cfg.reading != PRIMARY and not changed:
         job.skipped(f"reading {cfg.reading} does not change this arm (its primary run stands for it)")
@@ -220,7 +220,7 @@ def compose_job(overrides: Sequence[str], return_hydra_config: bool = False,
     finally:
         GlobalHydra.instance().clear()
     try:
-        changed = apply_reading(cfg)
+        changed = job_reading_changes(cfg)
         if changes is not None:
             changes.extend(changed)
         validate(cfg)
@@ -358,6 +358,30 @@ def reading_changes(experiment: str, arm: str, reading: str, profile: str = "pap
     compose_job([f"experiment={experiment}", f"arm={experiment}/{arm}", f"reading={reading}",
                  f"profile={profile}"], changes=changes)
     return changes
+
+
+def job_reading_changes(cfg: DictConfig) -> List[str]:
+    """Apply the job's reading (:func:`sbrl.config.apply_reading`); returns what it changed,
+    which the config records (``reading_changed``).
+
+    A figure with a ``source`` (fig-4.8 draws fig-4.3's trained agents) trains nothing: a
+    reading changes its job through the agent it reads, the source's job of the same arm,
+    reading and profile. When the reading changes nothing in the job itself, its changes to
+    that source job count, as ``source:<key>`` (``source:fa.gamma``); the job then reads
+    the source's run of that reading (:func:`sbrl.report.selection.source_run`)."""
+    changed = apply_reading(cfg)
+    if changed or not cfg.get("source") or cfg.reading == PRIMARY:
+        return changed
+    source = experiment_named(str(cfg.source))
+    if cfg.reading not in readings_of(source):
+        return changed
+    try:
+        changed = [f"source:{key}" for key in reading_changes(source, str(cfg.arm), str(cfg.reading), str(cfg.profile))]
+    except ConfigError:  # the source has no such arm: the reading cannot reach this job
+        return changed
+    if "reading_changed" in cfg:
+        cfg.reading_changed = changed
+    return changed
 
 
 def reading_text(reading: str) -> str:

@@ -589,9 +589,7 @@ def apply_reading(cfg: DictConfig) -> List[str]:
     The reading applies when every ``reading_when`` key exists with that value (a reading of
     the RMSE filter leaves the arms without one alone); then each ``reading_sets`` key that
     exists in the job's config gets the reading's value (the guard of the online RVMs is not
-    a key of GPTD's); a key written ``+a.b.c`` (Hydra's "append") is added where its parent
-    ``a.b`` exists, for a setting a config leaves at its default (``+env.kwargs.axis_y``: the
-    envs' ``kwargs`` hold only what differs from the env's defaults). A reading that changes nothing leaves the job as its primary run: the
+    a key of GPTD's). A reading that changes nothing leaves the job as its primary run: the
     runner skips it (:func:`sbrl.app.run_job`) and the report takes the primary run instead.
     A reading with ``reading_cases`` applies each case's ``when``/``sets`` so, in order.
     The config records what was changed (``reading_changed``): applying again changes
@@ -615,15 +613,10 @@ def _apply_case(cfg: DictConfig, when: Dict[str, Any], sets: Dict[str, Any]) -> 
         return changed
     if all(_plain(OmegaConf.select(cfg, key, default=_ABSENT)) == wanted for key, wanted in when.items()):
         for key, value in sets.items():
-            append = key.startswith("+")
-            key = key.removeprefix("+")
             current = OmegaConf.select(cfg, key, default=_ABSENT)
-            if append and current is _ABSENT and "." in key:
-                parent = OmegaConf.select(cfg, key.rsplit(".", 1)[0], default=_ABSENT)
-                current = None if isinstance(parent, DictConfig) else _ABSENT
             if current is _ABSENT or _plain(current) == value:
                 continue
-            OmegaConf.update(cfg, key, value, merge=False, force_add=append)
+            OmegaConf.update(cfg, key, value, merge=False)
             changed.append(key)
     return changed
 

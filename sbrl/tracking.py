@@ -205,12 +205,16 @@ def job_config(cfg: DictConfig) -> Dict[str, Any]:
     data = OmegaConf.to_container(cfg, resolve=True)
     data.pop("hydra", None)
     data.pop("reading_changed", None)  # bookkeeping of sbrl.config.apply_reading, not the job's identity
+    # a derived reading's cases (one per study's figure and arm) say how it is applied; the
+    # settings it applied are in the config: a case added for another figure, or a case
+    # that does not apply to this job, leaves the job as it is
+    data.pop("reading_cases", None)
     return data
 
 
 #: Options added after paper runs were stored, left out of a job's hash while they hold their
 #: default None ("as before"), so that adding an option does not make every stored run stale.
-OPTIONAL_KEYS = ("agent.transfer_tasks", "agent.task_episodes", "study", "reading_cases")
+OPTIONAL_KEYS = ("agent.transfer_tasks", "agent.task_episodes", "study")
 
 
 def config_hash(cfg: DictConfig) -> str:

@@ -29,7 +29,7 @@ def test_each_reading_names_itself_and_quotes_its_sentence(reading):
         quoted = re.search(r'"[^"]{10,}"', text) or "The text is silent" in text
         assert quoted, f"{reading}: its comment neither quotes the sentence it reads nor says the text is silent"
         assert "Primary:" in text and "This reading:" in text, reading
-        assert spec.reading_sets or spec.get("reading_cases"), f"{reading} changes nothing"
+        assert spec.get("reading_sets") or spec.get("reading_cases"), f"{reading} changes nothing"
 
 
 def test_every_swept_reading_exists_and_changes_some_arm_of_its_experiment():
@@ -40,6 +40,32 @@ def test_every_swept_reading_exists_and_changes_some_arm_of_its_experiment():
             assert reading in READINGS, f"{experiment} sweeps unknown reading {reading}"
             arms = [a.split("/")[1] for a in app.arms_of(experiment)]
             assert any(changes(experiment, arm, reading) for arm in arms), (experiment, reading)
+
+
+def test_a_figure_that_reads_trained_agents_sweeps_its_sources_readings_that_reach_it():
+    sources = {e: OmegaConf.load(REPO / "conf" / "experiment" / f"{e}.yaml").get("source") for e in EXPERIMENTS}
+    for experiment, source in sources.items():
+        if not source:
+            continue
+        source = app.experiment_named(str(source))
+        arms = [a.split("/")[1] for a in app.arms_of(experiment)]
+        # a reading reaches an arm of this figure when it changes the source's job of that arm
+        reaching = [r for r in app.readings_of(source) if r == PRIMARY or any(changes(source, arm, r) for arm in arms)]
+        assert app.readings_of(experiment) == reaching, experiment
+    # a reading changes such a job through the source's job of its arm: its keys as source:<key>
+    assert changes("fig_4_8", "rvm", "pilot_tuned") == ["source:fa.gamma"]
+    assert changes("fig_4_4", "nn", "pilot_tuned") == [] and changes("fig_4_4", "nn", "nn_reinit") == ["source:agent.warm_start"]
+    assert changes("fig_5_6", "rv_sampling", "arm_centred") == ["source:env.kwargs.axis_y"]
+
+
+def test_a_figure_reading_a_trained_agent_acts_in_the_env_the_agent_learned_in():
+    from sbrl.report.selection import source_config
+
+    job = app.compose_job(["experiment=fig_5_6", "arm=fig_5_6/rv_sampling", "reading=arm_centred", "profile=smoke"])
+    job.seed = 3
+    source = source_config(job)
+    assert job.env.kwargs.axis_y == 0.5 and source.env.kwargs.axis_y == 0.0
+    assert source.figure == "fig-5.5" and source.seed == 3 and source.reading == "arm_centred"
 
 
 def test_a_reading_applies_only_where_its_condition_and_keys_hold():
@@ -53,14 +79,12 @@ def test_a_reading_applies_only_where_its_condition_and_keys_hold():
     assert changes("fig_3_4", "gptd", "guard_loose") == []
     # the walls are the env's: every arm of the marble figure, GPTD included
     assert changes("fig_3_4", "gptd", "walls_clipped") == ["env.kwargs.absorbing_walls"]
-    # a "+" key is added to an existing parent: the arm's pose, for the RV-sampling arms only
+    # the arm's pose (an env kwarg), for the RV-sampling arms only
     assert changes("fig_5_7", "rv_sampling", "arm_centred") == ["env.kwargs.axis_y"]
     assert changes("fig_5_5", "rv_sampling", "arm_centred") == ["env.kwargs.axis_y"]
     assert changes("fig_5_5", "rv_gradient", "arm_centred") == []
     centred = app.compose_job(["experiment=fig_5_7", "arm=fig_5_7/rv_sampling", "reading=arm_centred"])
     assert OmegaConf.to_container(centred.env.kwargs) == {"goals": [[4, 2], [4, -2]], "goal_in_obs": True, "axis_y": 0.0}
-    orphan = OmegaConf.create({"reading_when": {}, "reading_sets": {"+nowhere.axis_y": 0.0}, "env": {"kwargs": {}}})
-    assert apply_reading(orphan) == [] and "nowhere" not in orphan
     cfg = app.compose_job(["experiment=fig_3_3", "arm=fig_3_3/n101", "reading=chain_kernel_relative"])
     assert cfg.fa.bounds is None and cfg.reading == "chain_kernel_relative"
     primary = app.compose_job(["experiment=fig_3_3", "arm=fig_3_3/n101"])

@@ -223,3 +223,22 @@ def test_a_derived_reading_changes_only_its_studys_arm():
     primary = app.compose_job(["experiment=fig_4_3", "arm=fig_4_3/rvm"])
     assert tracking.config_hash(tuned) != tracking.config_hash(primary)
     assert "reading_cases" not in tracking.job_config(primary) or primary.reading_cases is None
+    # a case derived later for another figure leaves this job's identity (its runs) as it is
+    before = tracking.config_hash(tuned)
+    tuned.reading_cases.append({"when": {"figure": "fig-4.6", "arm": "rvm"}, "sets": {"fa.gamma": 3.16}})
+    assert tracking.config_hash(tuned) == before and "reading_cases" not in tracking.job_config(tuned)
+
+
+def test_a_sparsity_claim_under_rv_calibrated_is_marked_calibrated_not_evidence():
+    from sbrl.config import PRIMARY
+    from sbrl.report import Claim, claims_frame, thresholds
+    from sbrl.report.studies import CALIBRATED, SPARSITY_CLAIMS
+
+    claims = [Claim("C-4.8-few-snapshots", "about a dozen RVs", "12 RVs", note="a note"),
+              Claim("C-4.3-rvm-fewest-steps", "fewest steps", "fewer")]
+    calibrated = claims_frame(claims, "smoke", 2, "rv_calibrated").set_index("claim_id")["note"]
+    assert calibrated["C-4.8-few-snapshots"] == f"{CALIBRATED} a note"
+    assert CALIBRATED not in str(calibrated["C-4.3-rvm-fewest-steps"])  # a learning claim: evidence as ever
+    for reading in (PRIMARY, "pilot_tuned"):
+        assert claims_frame(claims, "smoke", 2, reading).set_index("claim_id")["note"]["C-4.8-few-snapshots"] == "a note"
+    assert set(SPARSITY_CLAIMS) <= set(thresholds())  # claims of the catalogue

@@ -24,3 +24,5 @@ hydra:
     params:
       arm: fig_4_4/rvm,fig_4_4/nn,fig_4_4/gptd
       seed: range(${scale.runs})
+      # the source's readings that reach this figure's arms (through the agents it reads)
+      reading: primary,tau_relative,target_last_rvm,transfer_latest,nn_reinit,pilot_tuned,rv_calibrated

@@ -23,3 +23,5 @@ hydra:
     params:
       arm: fig_4_7/rvm
       seed: range(${scale.runs})
+      # the source's readings that reach this figure's arms (through the agents it reads)
+      reading: primary,tau_relative,target_last_rvm,transfer_latest,discard_zero

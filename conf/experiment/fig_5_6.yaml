@@ -26,3 +26,5 @@ hydra:
     params:
       arm: fig_5_6/rv_sampling
       seed: range(${scale.runs})
+      # the source's readings that reach this figure's arms (through the agents it reads)
+      reading: primary,rvm_bias,arm_centred

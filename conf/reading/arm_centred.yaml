@@ -12,4 +12,4 @@ reading: arm_centred
 # Only for the RV-sampling arms (fig-5.5's and fig-5.7's): the claims under this reading are
 # theirs; the gradient arms enter no claim that the pose could move.
 reading_when: {agent.kind: replay_rvm, agent.search: rv_sampling}
-reading_sets: {+env.kwargs.axis_y: 0.0}
+reading_sets: {env.kwargs.axis_y: 0.0}

@@ -7,7 +7,7 @@
 # claim (the figure's main learning claim): furthest to the claim's side of its threshold.
 #
 # Written by `python -m sbrl.report.studies --derive` from the committed
-# pilot results; do not edit by hand (tests/test_studies.py checks it is current).
+# pilot results; do not edit by hand (tests/test_selection.py checks it is current).
 # Study fig_4_3_gamma (v1, reports/studies/fig_4_3_gamma/sensitivity.csv): fa.gamma over 0.01,
 # 0.0316, 0.1, 0.316, 1.0 on seeds 100-104; C-4.3-rvm-fewest-steps statistic and mean final RVs
 # per value: 0.01: -186, 6.8 RVs; 0.0316: -6.19, 29.4 RVs; 0.1: -174, 94.6 RVs; 0.316: 10.9, 146

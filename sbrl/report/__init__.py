@@ -442,8 +442,12 @@ def claim_row(claim: Claim, limits: Dict[str, "Threshold"]) -> dict:
 
 def claims_frame(claims: Iterable[Claim], scale: str, runs: int, reading: str = PRIMARY) -> pd.DataFrame:
     limits = thresholds()
+    from sbrl.report.studies import calibrated_note
+
     rows = [dict(claim_row(c, limits), scale=scale, runs=runs, reading=reading, primary=reading == PRIMARY,
                  extra_seeds=False) for c in claims]
+    for row in rows:
+        row["note"] = calibrated_note(row["claim_id"], reading, row["note"])
     return pd.DataFrame(rows, columns=CLAIM_COLUMNS)
 
 

@@ -172,15 +172,22 @@ def select(frame: pd.DataFrame, expected: Expected, left_out: LeftOut) -> pd.Dat
             .sort_values(["arm", "seed"]).reset_index(drop=True))
 
 
+def source_config(cfg):
+    """Today's config of the job whose trained agent a figure with a ``source`` reads: the
+    source experiment's, same arm, seed, reading and profile (None if it no longer composes).
+    Its env is the one the agent learned in (a reading may move it: ``arm_centred``)."""
+    from sbrl.report import _experiment_specs
+
+    experiment = _experiment_specs()[str(cfg.source)][0]
+    return Expected(experiment, str(cfg.profile)).config(str(cfg.arm), str(cfg.reading), int(cfg.seed))
+
+
 def source_run(cfg):
     """The run a figure that analyses another's trained agents reads (fig-4.4 reads
     fig-4.3's, fig-5.6 fig-5.5's): the source figure's FINISHED run of today's config for this
     job's arm, seed, reading and profile (the latest, if it was forced again), never a run
     of other settings or of a study. Raises LookupError naming the command that makes it."""
-    from sbrl.report import _experiment_specs
-
-    experiment = _experiment_specs()[str(cfg.source)][0]
-    expected = Expected(experiment, str(cfg.profile)).config(str(cfg.arm), str(cfg.reading), int(cfg.seed))
+    expected = source_config(cfg)
     found = None if expected is None else tracking.find_job_run(
         str(cfg.source), str(cfg.arm), int(cfg.seed), str(cfg.profile), str(cfg.reading),
         config_hash=tracking.config_hash(expected))

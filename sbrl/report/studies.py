@@ -459,6 +459,22 @@ DERIVED_READINGS = {
 }
 
 
+#: The claims that count RVM-RL's relevance vectors against the text's count. Under
+#: ``rv_calibrated`` the setting was chosen to give that count, so there their verdict is
+#: calibrated, not evidence.
+SPARSITY_CLAIMS = ("C-4.1-sparser", "C-4.8-few-snapshots", "C-5.6-core-actions", "C-6.3-practice-rvs")
+CALIBRATED = "calibrated, not evidence: rv_calibrated chose its setting on the pilot seeds to give the text's RV count."
+
+
+def calibrated_note(claim_id: str, reading: str, note) -> str:
+    """A claim's note under ``reading``: a sparsity claim under ``rv_calibrated`` begins with
+    :data:`CALIBRATED`."""
+    note = note if isinstance(note, str) else ""
+    if reading != "rv_calibrated" or claim_id not in SPARSITY_CLAIMS:
+        return note
+    return f"{CALIBRATED} {note}".strip()
+
+
 def _yaml_value(text: str):
     import yaml
 
@@ -504,7 +520,7 @@ def derived_readings(limits=None) -> Dict[str, str]:
         body = [f"# {line}" for c in comments[reading] for line in textwrap.wrap(c, 94)]
         out[reading] = "\n".join(
             ["# @package _global_", *head, "#", "# Written by `python -m sbrl.report.studies --derive` from the committed",
-             "# pilot results; do not edit by hand (tests/test_studies.py checks it is current).", *body,
+             "# pilot results; do not edit by hand (tests/test_selection.py checks it is current).", *body,
              f"reading: {reading}", "reading_cases:" + ("" if cases[reading] else " []"), *cases[reading]]) + "\n"
     return out
 
