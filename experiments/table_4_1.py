@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
+from typing import List
 
 import numpy as np
 from omegaconf import DictConfig
@@ -106,6 +107,16 @@ def fig_4_3_runs(profile: str) -> int:
     return int(_experiment_specs()[RVM_FIGURE][1]["scales"][profile]["runs"])
 
 
+def readings_read(profile: str) -> List[str]:
+    """fig-4.3's readings other than the primary under which its store holds RVM-RL runs for
+    every one of the text's seeds: the report renders the table under each of them (its SVR
+    runs, which no reading changes, beside RVM-RL's of that reading)."""
+    from sbrl.app import readings_of
+
+    return [r for r in readings_of("fig_4_3")[1:]
+            if (found := load_rvm(profile, r)[0]) is not None and len(found) >= fig_4_3_runs(profile)]
+
+
 def other_readings(sv_counts, profile: str) -> str:
     """C-4.1-sparser's ratio with RVM-RL's RVs from each other reading of fig-4.3 that its
     store holds for the rvm arm (the RV count moves with how RVs are transferred)."""
@@ -141,7 +152,7 @@ def report(runs):
     sv = final_values(history, list(SV_KEYS))
     extra = final_values(history, ["steps", "run_seconds", "run_cpu_seconds", "max_samples"]).drop(columns="minibatches")
     sv = sv.merge(extra, on="seed", how="left")
-    rvm, rvm_history, rvm_missing = load_rvm(runs.profile)
+    rvm, rvm_history, rvm_missing = load_rvm(runs.profile, runs.reading)
 
     stats = {key: count_statistics(sv[key]) for key in SV_KEYS}
     rv_stats = count_statistics(rvm["n_rv"]) if rvm is not None else None
@@ -187,14 +198,16 @@ def report(runs):
     ax_steps.set_xlabel("minibatch")
     ax_steps.set_ylabel("steps to reach the goal (greedy)")
     ax_steps.set_title("the SVR agent's learning curve", fontsize=9)
+    under = "" if runs.reading == PRIMARY else f"; RVM-RL under reading {runs.reading}"
     fig.suptitle(f"table-4.1: support vectors vs relevance vectors, mountain car ({runs.profile}, "
-                 f"{len(runs)} SVR runs)")
+                 f"{len(runs)} SVR runs{under})")
     fig.tight_layout()
 
     window = sorted(set(sv["max_samples"].dropna().astype(int))) if "max_samples" in sv else []
     sv_counts, rv_counts = sv["n_sv"].to_numpy(float), None if rvm is None else rvm["n_rv"].to_numpy(float)
     claim = _claim(stats["n_sv"], rv_stats, rvm_missing, window, sv, sv_counts, rv_counts)
-    notes = _notes(sv, window, runs) + (other_readings(sv_counts, runs.profile) if rvm is not None else "")
+    notes = _notes(sv, window, runs) + (other_readings(sv_counts, runs.profile)
+                                        if rvm is not None and runs.reading == PRIMARY else "")
     return Rendered(figure=fig, data=data, claims=[claim], notes=notes)
 
 

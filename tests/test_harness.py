@@ -32,9 +32,9 @@ def run_smoke(experiment: str, arm: str, seed: int = 0, *extra: str):
     """Run one smoke job; a figure that analyses another's trained agents (``source``) gets
     the source's job of the same arm and seed first."""
     cfg = app.compose_job([f"experiment={experiment}", "profile=smoke", f"arm={arm}", f"seed={seed}", *extra])
-    if cfg.source and tracking.find_job_run(str(cfg.source), str(cfg.arm), seed, "smoke") is None:
+    if cfg.source and tracking.find_job_run(str(cfg.source), str(cfg.arm), seed, "smoke", str(cfg.reading)) is None:
         source = str(cfg.source).replace("-", "_").replace(".", "_")
-        run_smoke(source, f"{source}/{cfg.arm}", seed)
+        run_smoke(source, f"{source}/{cfg.arm}", seed, f"reading={cfg.reading}")
     return cfg, app.run_job(cfg)
 
 

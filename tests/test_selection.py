@@ -11,6 +11,7 @@ import pytest
 
 from conftest import store_uri
 from sbrl import app, report, tracking
+from sbrl.config import PRIMARY
 from sbrl.report.studies import SENSITIVITY_COLUMNS, load_study, study_names
 from test_harness import run_smoke
 
@@ -230,7 +231,6 @@ def test_a_derived_reading_changes_only_its_studys_arm():
 
 
 def test_a_sparsity_claim_under_rv_calibrated_is_marked_calibrated_not_evidence():
-    from sbrl.config import PRIMARY
     from sbrl.report import Claim, claims_frame, thresholds
     from sbrl.report.studies import CALIBRATED, SPARSITY_CLAIMS
 
@@ -242,3 +242,29 @@ def test_a_sparsity_claim_under_rv_calibrated_is_marked_calibrated_not_evidence(
     for reading in (PRIMARY, "pilot_tuned"):
         assert claims_frame(claims, "smoke", 2, reading).set_index("claim_id")["note"]["C-4.8-few-snapshots"] == "a note"
     assert set(SPARSITY_CLAIMS) <= set(thresholds())  # claims of the catalogue
+
+
+def test_a_reading_reaches_the_reports_that_read_its_runs(tmp_path, monkeypatch):
+    """fig-4.8 draws fig-4.3's agents and table-4.1 counts fig-4.3's RVs: under
+    rv_calibrated both read fig-4.3's rv_calibrated runs, and their sparsity claims say
+    they are calibrated."""
+    import sbrl.report as report
+    from sbrl.report.studies import CALIBRATED
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", store_uri(tmp_path / "store"))
+    for seed in (0, 1):
+        run_smoke("table_4_1", "table_4_1/svr_ac", seed)
+        for reading in (PRIMARY, "rv_calibrated"):
+            cfg, _ = run_smoke("fig_4_8", "fig_4_8/rvm", seed, f"reading={reading}")  # fig-4.3's run first
+            assert cfg.reading_changed == ([] if reading == PRIMARY else ["source:fa.gamma"])
+    calibrated = tracking.find_job_run("fig-4.3", "rvm", 1, "smoke", "rv_calibrated").info.run_id
+    drawn = tracking.find_job_run("fig-4.8", "rvm", 1, "smoke", "rv_calibrated")
+    assert drawn.data.tags["sbrl.source_run"] == calibrated
+    for figure, claim in (("fig-4.8", "C-4.8-few-snapshots"), ("table-4.1", "C-4.1-sparser")):
+        target = report.render(figure, profile="smoke", out_dir=tmp_path / "out", log_to_mlflow=False)
+        claims = pd.read_csv(target / "claims.csv").set_index("reading")
+        assert list(claims.index) == [PRIMARY, "rv_calibrated"] and (claims["claim_id"] == claim).all()
+        assert claims.loc["rv_calibrated", "note"].startswith(CALIBRATED)
+        assert not str(claims.loc[PRIMARY, "note"]).startswith(CALIBRATED)
+        assert (target / "figure-rv_calibrated.png").exists()
+

@@ -155,9 +155,15 @@ class Runs:
         found = set(self.frame["reading"]) if "reading" in self.frame else set()
         return ([PRIMARY] if PRIMARY in found else []) + sorted(found - {PRIMARY})
 
+    #: The reading these runs were chosen for by :meth:`under` (None: not chosen by reading).
+    chosen_reading: Optional[str] = None
+
     @property
     def reading(self) -> str:
-        """The reading of these runs (one reading: see :meth:`under`)."""
+        """The reading of these runs: the one :meth:`under` chose them for (its stand-ins
+        included), else the readings they ran under."""
+        if self.chosen_reading is not None:
+            return self.chosen_reading
         readings = self.readings
         return readings[0] if len(readings) == 1 else "+".join(readings)
 
@@ -175,7 +181,7 @@ class Runs:
         stand_in = frame[(frame["reading"] == PRIMARY) & frame["arm"].isin(list(unchanged))
                          & ~frame["arm"].isin(set(mine["arm"]))]
         picked = pd.concat([mine, stand_in]).sort_values(["arm", "seed"]).reset_index(drop=True)
-        return dataclasses.replace(self, frame=picked)
+        return dataclasses.replace(self, frame=picked, chosen_reading=reading)
 
     def of_arm(self, arm: str) -> pd.DataFrame:
         return self.frame[self.frame["arm"] == arm]
@@ -601,8 +607,13 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
             raise IncompleteRuns(figure, profile, tracking.tracking_uri(), short)
         if short:
             incomplete.append((PRIMARY, short))
-    for reading in _rendered_readings(experiment, every):
-        unchanged = _unchanged_arms(experiment, every, reading, getattr(module, "arm_option", None))
+    from sbrl.app import readings_of
+
+    for reading in _rendered_readings(experiment, every, module):
+        if reading in readings_of(experiment) or reading in every.readings:
+            unchanged = _unchanged_arms(experiment, every, reading, getattr(module, "arm_option", None))
+        else:  # a reading of the figure this one reads (module.readings_read): its own runs stand as they are
+            unchanged = every.arms
         runs_all = every.under(reading, unchanged)
         # the verdicts on the text's number of seeds; seeds beyond them (run to decide an
         # inconclusive claim) give extra rows, labelled (claims.csv column extra_seeds)
@@ -706,14 +717,18 @@ def sweep_arms(spec: dict) -> List[str]:
     return [a.strip().rsplit("/", 1)[-1] for a in str(listed).split(",") if a.strip()]
 
 
-def _rendered_readings(experiment: str, runs: Runs) -> List[str]:
+def _rendered_readings(experiment: str, runs: Runs, module=None) -> List[str]:
     """The readings to render: the experiment's own (its sweep's), primary first, that have
-    runs; then any other reading found in the store."""
+    runs; then any other reading found in the store; then the readings a report finds in the
+    runs of another figure it reads (``module.readings_read(profile)``: table-4.1 compares
+    its SVR runs with fig-4.3's RVM-RL under each of fig-4.3's readings)."""
     from sbrl.app import readings_of
 
     declared = readings_of(experiment)
     found = runs.readings
-    return [r for r in declared if r in found] + [r for r in found if r not in declared]
+    out = [r for r in declared if r in found] + [r for r in found if r not in declared]
+    read = getattr(module, "readings_read", None)
+    return out + ([r for r in read(runs.profile) if r not in out] if read and PRIMARY in out else [])
 
 
 def _unchanged_arms(experiment: str, runs: Runs, reading: str, arm_option=None) -> List[str]:
