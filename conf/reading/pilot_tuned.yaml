@@ -10,9 +10,9 @@
 # pilot results; do not edit by hand (tests/test_selection.py checks it is current).
 # Study fig_4_3_gamma (v1, reports/studies/fig_4_3_gamma/sensitivity.csv): fa.gamma over 0.01,
 # 0.0316, 0.1, 0.316, 1.0 on seeds 100-104; C-4.3-rvm-fewest-steps statistic and mean final RVs
-# per value: 0.01: -186, 6.8 RVs; 0.0316: -6.19, 29.4 RVs; 0.1: -174, 94.6 RVs; 0.316: 10.9, 146
-# RVs; 1.0: -31.9, 161 RVs. Rule: the best C-4.3-rvm-fewest-steps statistic over the grid (> 0
-# holds). Chosen: fa.gamma = 0.316 (10.9 [-6.19, 36.7] on seeds 100-104).
+# per value: 0.01: -179, 7 RVs; 0.0316: -199, 25.8 RVs; 0.1: -180, 90.8 RVs; 0.316: 7.23, 140
+# RVs; 1.0: -11.9, 154 RVs. Rule: the best C-4.3-rvm-fewest-steps statistic over the grid (> 0
+# holds). Chosen: fa.gamma = 0.316 (7.23 [-13.4, 33.7] on seeds 100-104).
 reading: pilot_tuned
 reading_cases:
   - when: {figure: fig-4.3, arm: rvm}
