@@ -184,6 +184,16 @@ def test_a_study_with_baselines_compares_them_on_its_own_seeds(tmp_path, monkeyp
     primary = claims[claims.primary & ~claims.extra_seeds.astype(bool)]
     for row in primary.itertuples():
         assert ("Study `fig_4_3_gamma`: holds" in str(row.note)) == (row.verdict != "holds"), row
+        assert ("not yet run on the paper seeds" in str(row.note)) == (row.verdict != "holds"), row
+    # with pilot_tuned run on the paper seeds, the sentence ends with what it gives there
+    for seed in (0, 1):
+        run_smoke("fig_4_3", "fig_4_3/rvm", seed, "reading=pilot_tuned")
+    target = report.render("fig-4.3", profile="smoke", out_dir=tmp_path / "out", log_to_mlflow=False)
+    claims = pd.read_csv(target / "claims.csv")
+    tuned = claims[claims.reading == "pilot_tuned"].set_index("claim_id")
+    for row in claims[claims.primary & ~claims.extra_seeds.astype(bool) & (claims.verdict != "holds")].itertuples():
+        verdict = {"holds": "holds", "fails": "fails"}.get(tuned.loc[row.claim_id, "verdict"], "is inconclusive")
+        assert f"on the paper seeds 0 1 at fa.gamma = 0.316 (reading `pilot_tuned`) it {verdict}: " in row.note, row.note
     rv = sensitivity.drop_duplicates("value")
     nearest = rv.loc[np.abs(np.log(rv["n_rv"] / 11.5)).idxmin(), "value"]
     assert f"- `rv_calibrated`: fa.gamma = {nearest} — the mean final RV count nearest the text's 11.5" in readme

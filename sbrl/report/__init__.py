@@ -644,7 +644,7 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
 
     limits = thresholds()
     studies = [render_study(study, every, module, limits) for study in studies_of(experiment)]
-    _end_notes_with_studies(parts[0].claims, studies)
+    _end_notes_with_studies(parts[0].claims, studies, next((p for p in parts if p.reading == "pilot_tuned"), None))
 
     files = report_files(parts[0].rendered)  # checked before anything is written
     target = Path(out_dir) / figure
@@ -680,15 +680,19 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
 REPORT_FILES = ("figure.png", "data.csv", "claims.csv", "README.md")
 
 
-def _end_notes_with_studies(claims: pd.DataFrame, studies: Sequence) -> None:
+def _end_notes_with_studies(claims: pd.DataFrame, studies: Sequence, tuned: Optional[ReadingRender] = None) -> None:
     """Each failing or inconclusive primary claim a study informs: its note ends with the
-    study's computed sentence (:func:`sbrl.report.studies.study_sentence`), in place."""
+    study's computed sentence (:func:`sbrl.report.studies.study_sentence`), in place, with
+    the claim's verdict on the paper seeds under ``pilot_tuned`` where that reading was
+    rendered (``tuned``)."""
     from sbrl.report.studies import study_sentence
 
+    confirmed = {} if tuned is None else {r["claim_id"]: r for _, r in tuned.claims.iterrows()}
     for i, row in claims.iterrows():
         if row["verdict"] == "holds":
             continue
-        sentences = [study_sentence(st, row["claim_id"]) for st in studies]
+        sentences = [study_sentence(st, row["claim_id"], confirmed.get(row["claim_id"]),
+                                    None if tuned is None else tuned.runs) for st in studies]
         sentences = [x for x in sentences if x]
         if sentences:
             note = row["note"] if isinstance(row["note"], str) else ""

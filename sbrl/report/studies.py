@@ -359,10 +359,12 @@ def _x_axis(ax, study, values, xs, numeric, log_x) -> None:
     ax.set_xlabel(study.parameter)
 
 
-def study_sentence(r: StudyRender, claim_id: str) -> str:
+def study_sentence(r: StudyRender, claim_id: str, confirmed=None, tuned_runs=None) -> str:
     """The one sentence a failing or inconclusive claim's note ends with, computed from a
     study's rows: where in the scanned range the claim holds on the pilot seeds, or that it
-    holds nowhere there (with the best value); "" if the study has no row of the claim."""
+    holds nowhere there (with the best value); "" if the study has no row of the claim.
+    ``confirmed``: the claim's row (claims.csv) under ``pilot_tuned`` on the paper seeds, and
+    ``tuned_runs`` those runs: the sentence then says what the chosen value gives there."""
     from sbrl.report import _num
 
     rows = r.rows[(r.rows["claim_id"] == claim_id) & r.rows["statistic"].notna()]
@@ -378,11 +380,28 @@ def study_sentence(r: StudyRender, claim_id: str) -> str:
         side = Threshold.parse(str(rows["threshold"].iloc[0])).side
         sign = 1.0 if side in (">", ">=") else -1.0
         best = rows.iloc[int(np.argmax(sign * rows["statistic"].to_numpy(float)))]
-        return (f"Study `{s.name}`: holds nowhere in the scanned range of {s.parameter} ({scanned}) on the pilot "
-                f"seeds {seeds} (best: {_num(best['statistic'])} [{_num(best['ci_low'])}, {_num(best['ci_high'])}] "
-                f"at {s.parameter} = {best['value']}).")
-    return (f"Study `{s.name}`: holds on the pilot seeds {seeds} at {s.parameter} = {', '.join(held['value'])} "
-            f"(scanned: {scanned}); not yet confirmed on the paper seeds.")
+        where = (f"holds nowhere in the scanned range of {s.parameter} ({scanned}) on the pilot seeds {seeds} "
+                 f"(best: {_num(best['statistic'])} [{_num(best['ci_low'])}, {_num(best['ci_high'])}] at "
+                 f"{s.parameter} = {best['value']})")
+    else:
+        where = (f"holds on the pilot seeds {seeds} at {s.parameter} = {', '.join(held['value'])} "
+                 f"(scanned: {scanned})")
+    return f"Study `{s.name}`: {where}; {_confirmation(s, confirmed, tuned_runs)}."
+
+
+def _confirmation(s: Study, confirmed, tuned_runs) -> str:
+    """What the paper seeds say at the value ``pilot_tuned`` runs (its values read off the
+    runs' params), or that they have not been run."""
+    from sbrl.report import _num
+
+    if confirmed is None or tuned_runs is None or pd.isna(confirmed.get("value")):
+        return "not yet run on the paper seeds"
+    values = " × ".join("/".join(v for arm in s.arms for v in tuned_runs.param_values(p, arm)) or "?"
+                        for p in s.parameters)
+    seeds = _seeds_text(tuned_runs.frame["seed"])
+    verdict = {"holds": "holds", "fails": "fails"}.get(str(confirmed["verdict"]), "is inconclusive")
+    return (f"on the paper seeds {seeds} at {s.parameter} = {values} (reading `pilot_tuned`) it {verdict}: "
+            f"{_num(confirmed['value'])} [{_num(confirmed['ci_low'])}, {_num(confirmed['ci_high'])}]")
 
 
 def studies_markdown(renders: Sequence[StudyRender]) -> List[str]:
