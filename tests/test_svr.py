@@ -250,3 +250,28 @@ def test_kernel_cache_follows_reassigned_parameters():
     model.set_params(gamma=2.0)  # a new γ: the kernel is rebuilt (the model is no longer trained for it)
     np.testing.assert_array_equal(model.kernel_to_samples(X[3]), RBFKernel(gamma=2.0)(model.X_, X[3:4])[:, 0])
     assert not np.array_equal(model.predict(X[:5]), before)
+
+
+def test_near_duplicate_inputs_in_a_sliding_window_keep_the_kkt_conditions():
+    """Inputs 1e-4 apart (a mountain-car state at the wall, repeated) move together: the new
+    sample's θ can reach its bound C in the very step in which a margin SV reaches its own,
+    a tie the step's event does not cover. The sample is then an error SV (its θ was once
+    dropped, breaking Σθ = 0, and later steps met a singular Q_SS)."""
+    rng = np.random.default_rng(3)
+    base = rng.integers(0, 4, size=(40, 2)).astype(float)
+    X = np.repeat(base, 3, axis=0) + rng.normal(scale=1e-4, size=(120, 2))
+    y = np.sin(X[:, 0]) + 0.5 * rng.normal(size=120)
+    model = OnlineSVR(C=10.0, epsilon=0.05, gamma=1.0)
+    for i, (xi, yi) in enumerate(zip(X, y)):
+        model.partial_fit(xi, yi)
+        if len(model.y_) > 30:
+            model.forget(0)
+        assert abs(model.coef_.sum()) < 1e-8, i
+    assert_kkt(model, 10.0, 0.05, tol=1e-6)
+    batch = SVR(C=10.0, epsilon=0.05, gamma=1.0, tol=1e-10).fit(model.X_, model.y_)
+    np.testing.assert_allclose(model.predict(model.X_), batch.predict(model.X_), atol=1e-4)
+    # R, kept by rank-one updates (and recomputed from Q_SS where its κ came out <= 0), is
+    # the inverse of [[0, 1'], [1, Q_SS]]
+    S = list(model._Sidx)
+    np.testing.assert_allclose(model._Rm @ model._bordered(S), np.eye(len(S) + 1), atol=1e-6)
+

@@ -320,6 +320,13 @@ class OnlineSVR(RegressorMixin, BaseEstimator):
             beta = -self._Rm @ v
             kappa = q_kk + v @ beta  # Schur complement of the enlarged system
             if not kappa > _TINY * max(q_kk, 1.0):
+                # R, kept by rank-one updates, drifts when Q_SS is ill-conditioned (inputs
+                # close together): κ, ≥ 0 for a kernel, can come out ≤ 0. Recompute R from
+                # Q_SS and decide on the exact κ.
+                self._Rm = np.linalg.inv(self._bordered(S))
+                beta = -self._Rm @ v
+                kappa = q_kk + v @ beta
+            if not kappa > _TINY * max(q_kk, 1.0):
                 raise np.linalg.LinAlgError(
                     "margin support vectors are linearly dependent in feature space "
                     "(duplicate inputs?); AOSVR needs a non-singular Q_SS")
@@ -335,6 +342,14 @@ class OnlineSVR(RegressorMixin, BaseEstimator):
         self._QS[len(S), : self._n] = self._Q[k, : self._n]
         S.append(k)
         self._set[k] = _S
+
+    def _bordered(self, S):
+        """[[0, 1ᵀ], [1, Q_SS]], the matrix R inverts."""
+        m = len(S)
+        B = np.zeros((m + 1, m + 1))
+        B[0, 1:] = B[1:, 0] = 1.0
+        B[1:, 1:] = self._Q[np.ix_(S, S)]
+        return B
 
     def _remove_from_margin(self, k):
         S = self._Sidx
@@ -368,6 +383,15 @@ class OnlineSVR(RegressorMixin, BaseEstimator):
         q = -np.sign(theta[c]) if unlearn else -np.sign(h[c])  # direction of Δθ_c
         target_c = -q * eps  # learn: the tube edge c approaches
         for _ in range(int(self.max_steps)):
+            # θ_c may reach its end in the same step as another sample's event (a tie: inputs a
+            # hair apart move together), which that event's branch took: c is then done
+            if unlearn and abs(theta[c]) <= _TINY * C:
+                theta[c] = 0.0
+                return
+            if not unlearn and abs(theta[c]) >= C * (1.0 - _TINY):
+                theta[c] = q * C  # at the bound: an error SV, on or outside the tube
+                sets[c] = _E
+                return
             S = self._Sidx
             Sarr = np.asarray(S, dtype=int)
             if S:
