@@ -232,7 +232,7 @@ def report(runs):
             plot_iqm(ax, *curves[arm], label=f"{LABELS[arm]} IQM", color=COLORS[arm])
     ax.set_xlabel(minibatch_xlabel(runs))
     ax.set_ylabel("steps to reach the goal (greedy)")
-    ax.set_title(f"fig-4.3: mountain car ({runs.profile}, {len(runs)} runs): mean with 95% bootstrap band;\n"
+    ax.set_title(f"fig-4.3: mountain car ({runs.label}, {len(runs)} runs): mean with 95% bootstrap band;\n"
                  f"dashed: interquartile mean over runs (steps are capped at {runs.param('evaluation.max_steps')}, "
                  "so a few failed runs skew the mean)", fontsize=10)
     ax.legend(fontsize=8, ncol=2)

@@ -74,7 +74,7 @@ def report(runs):
     ax_v.set_ylabel("velocity ẋ")
     ax_v.set_xlabel("time step")
     ax_x.legend()
-    ax_x.set_title(f"fig-4.4: greedy trajectories from x = -0.3 ({runs.profile}; first seed of each arm)")
+    ax_x.set_title(f"fig-4.4: greedy trajectories from x = -0.3 ({runs.label}; first seed of each arm)")
     fig.tight_layout()
     data = pd.DataFrame(rows)
 

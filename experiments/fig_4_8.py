@@ -56,7 +56,7 @@ def report(runs):
         ax.tick_params(labelsize=8)
     axes[0].set_ylabel("velocity")
     fig.suptitle(f"fig-4.8: Q(s, a) of RVM-RL on mountain car with its RVs (white); seed {first.seed}, the first of "
-                 f"{runs.frame.seed.nunique()} ({runs.profile})", fontsize=10)
+                 f"{runs.frame.seed.nunique()} ({runs.label})", fontsize=10)
     bar = fig.colorbar(cs, ax=list(axes), fraction=0.03, pad=0.01, ticks=MaxNLocator(6))
     bar.set_label(_qmap.Q_LABEL, fontsize=8)
     bar.ax.tick_params(labelsize=8)

@@ -50,7 +50,7 @@ def report(runs):
     bar = fig.colorbar(mesh, ax=list(axes.flat), ticks=range(len(actions)), fraction=0.04, pad=0.02)
     bar.ax.set_yticklabels([_qmap.action_name(a) for a in actions], fontsize=8)
     bar.set_label("greedy action (force)", fontsize=8)
-    fig.suptitle(f"fig-4.9: the greedy action of RVM-RL's final Q on mountain car, every seed ({runs.profile})",
+    fig.suptitle(f"fig-4.9: the greedy action of RVM-RL's final Q on mountain car, every seed ({runs.label})",
                  fontsize=10)
     data = pd.DataFrame(rows)
     return Rendered(figure=fig, data=data, claims=[], notes=share_notes(data, actions))

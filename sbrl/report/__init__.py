@@ -167,6 +167,12 @@ class Runs:
         readings = self.readings
         return readings[0] if len(readings) == 1 else "+".join(readings)
 
+    @property
+    def label(self) -> str:
+        """The profile, and the reading unless primary (``paper, reading rv_calibrated``): for
+        a figure's title, which each reading's figure repeats."""
+        return self.profile if self.reading == PRIMARY else f"{self.profile}, reading {self.reading}"
+
     def seeds_below(self, n: Optional[int]) -> "Runs":
         """The runs of seeds 0 .. n − 1 (all if n is None)."""
         if n is None:
@@ -867,8 +873,11 @@ def _figure_readme(figure: str, module, parts: List[ReadingRender], claims: pd.D
         names = [p.reading for p in parts]
         lines += ["", "## Readings side by side", "",
                   "Each ambiguous sentence the claims hang on is run under the primary reading and under each "
-                  "alternative (one sentence changed at a time; conf/reading/<name>.yaml quotes it).", "",
-                  "| claim | " + " | ".join(f"`{n}`" for n in names) + " |", "|---|" + "---|" * len(names)]
+                  "alternative (one sentence changed at a time; conf/reading/<name>.yaml quotes it)."]
+        if len(primary.claims):
+            lines += ["", "| claim | " + " | ".join(f"`{n}`" for n in names) + " |", "|---|" + "---|" * len(names)]
+        else:  # a figure without a measured claim: its readings' data, no table of verdicts
+            lines[-1] += " This figure has no measured claim: each reading's data follows."
         verdicts = {(r.claim_id, r.reading): f"{verdict_text(r).split(' (')[0]}" +
                     (f" ({_num(r.value)} [{_num(r.ci_low)}, {_num(r.ci_high)}])" if interval_text(r) else "")
                     for r in claims[~claims.extra_seeds.astype(bool)].itertuples(index=False)}
