@@ -13,7 +13,7 @@ FIGURES ?= fig-3.1 fig-3.2 fig-3.3 fig-3.4 fig-4.3 fig-4.4 fig-4.6 fig-4.7 table
 SWEEP = $(PY) -m sbrl -m hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS) profile=$(PROFILE)
 experiment_of = $(subst .,_,$(subst -,_,$(1)))
 
-.PHONY: setup help test test-generic-cpu reproduce-all report mlflow-ui bench clean clean-runs
+.PHONY: setup help test test-generic-cpu reproduce-all studies report mlflow-ui bench clean clean-runs
 
 setup: $(VENV)/.installed  ## the virtual environment .venv: sbrl editable with every extra (the checkout's harness)
 
@@ -65,6 +65,19 @@ study-%: setup  ## study-fig_6_2_gamma: a study's sweep (conf/study/) and baseli
 		if [ -n "$$base" ]; then echo "$(SWEEP) $$base"; $(SWEEP) $$base; fi
 	$(PY) -m sbrl.report.studies $* --profile $(PROFILE)
 	$(PY) -m sbrl.report $$($(PY) -c 'from sbrl.report.studies import figure_of; print(figure_of("$*"))') --profile $(PROFILE)
+
+# make studies → every study's pilot runs and baselines, each study rendered alone (paper:
+# reports/studies/<name>/, committed; smoke: outputs/studies/), then, at paper scale, the
+# derived readings pilot_tuned and rv_calibrated written from the committed results.
+STUDIES := $(sort $(basename $(notdir $(wildcard conf/study/*.yaml))))
+studies: setup  ## every study (conf/study/) on its pilot seeds, rendered alone (paper: reports/studies/), then the derived readings
+	@for s in $(STUDIES); do \
+		$(SWEEP) study=$$s || exit 1; \
+		base="$$($(PY) -c "from sbrl.report.studies import baseline_sweep; print(baseline_sweep('$$s'))")"; \
+		if [ -n "$$base" ]; then $(SWEEP) $$base || exit 1; fi; \
+		$(PY) -m sbrl.report.studies $$s --profile $(PROFILE) $(if $(filter paper,$(PROFILE)),--out reports/studies) > /dev/null || exit 1; \
+	done
+	$(if $(filter paper,$(PROFILE)),$(PY) -m sbrl.report.studies --derive,@echo "smoke studies: outputs/studies/ (the derived readings come from paper results only)")
 
 # Paper reports go to reports/ (a figure without paper runs keeps its committed report),
 # smoke reports (PROFILE=smoke) to outputs/smoke-reports/; the index (README.md, overview.png)
