@@ -278,3 +278,20 @@ def test_a_reading_reaches_the_reports_that_read_its_runs(tmp_path, monkeypatch)
         assert not str(claims.loc[PRIMARY, "note"]).startswith(CALIBRATED)
         assert (target / "figure-rv_calibrated.png").exists()
 
+
+
+def test_a_readings_stand_ins_are_compared_on_its_own_seeds_only(tmp_path, monkeypatch):
+    """The primary runs of NN and GPTD stand in for tau_relative (which leaves them as they
+    are) on the seeds tau_relative ran, not on the primary's extra seeds: a reading's
+    extra-seeds row would compare its RVM-RL on 2 seeds with NN on 3."""
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", store_uri(tmp_path / "store"))
+    for seed in (0, 1, 2):  # seed 2: an extra seed (the smoke profile's text has 2 runs)
+        for arm in ("rvm", "nn", "gptd"):
+            run_smoke("fig_4_3", f"fig_4_3/{arm}", seed)
+    for seed in (0, 1):
+        run_smoke("fig_4_3", "fig_4_3/rvm", seed, "reading=tau_relative")
+    target = report.render("fig-4.3", profile="smoke", out_dir=tmp_path / "out", log_to_mlflow=False)
+    claims = pd.read_csv(target / "claims.csv")
+    extra = claims[claims.extra_seeds.astype(bool)]
+    assert set(extra["reading"]) == {PRIMARY} and extra["runs"].eq(9).all()
+    assert claims[claims.reading == "tau_relative"]["runs"].eq(6).all()

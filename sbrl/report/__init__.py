@@ -621,6 +621,13 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
         else:  # a reading of the figure this one reads (module.readings_read): its own runs stand as they are
             unchanged = every.arms
         runs_all = every.under(reading, unchanged)
+        own = ~runs_all.frame["arm"].isin(unchanged)
+        if reading != PRIMARY and unchanged and own.any():
+            # the primary runs stand in on the seeds this reading ran, not on the primary's
+            # extra seeds: its arms and theirs are compared seed for seed
+            seeds = set(runs_all.frame.loc[own, "seed"])
+            runs_all = dataclasses.replace(runs_all, frame=runs_all.frame[own | runs_all.frame["seed"].isin(seeds)]
+                                           .reset_index(drop=True))
         # the verdicts on the text's number of seeds; seeds beyond them (run to decide an
         # inconclusive claim) give extra rows, labelled (claims.csv column extra_seeds)
         runs = runs_all.seeds_below(n_text)
