@@ -708,7 +708,9 @@ def _end_notes_with_studies(claims: pd.DataFrame, studies: Sequence, tuned: Opti
                                     None if tuned is None else tuned.runs) for st in studies]
         sentences = [x for x in sentences if x]
         if sentences:
-            note = row["note"] if isinstance(row["note"], str) else ""
+            note = row["note"].strip() if isinstance(row["note"], str) else ""
+            if note and not note.endswith((".", "!", "?")):
+                note += "."  # the note's last sentence ends before the study's begins
             claims.at[i, "note"] = " ".join([note, *sentences] if note else sentences)
 
 
