@@ -295,3 +295,24 @@ def test_a_readings_stand_ins_are_compared_on_its_own_seeds_only(tmp_path, monke
     extra = claims[claims.extra_seeds.astype(bool)]
     assert set(extra["reading"]) == {PRIMARY} and extra["runs"].eq(9).all()
     assert claims[claims.reading == "tau_relative"]["runs"].eq(6).all()
+
+
+def test_pilots_that_do_not_discriminate_keep_the_published_setting():
+    """fig-6.4's pilots: fRVM-RL and RVM-RL never reach the optimum, so C-6.4-faster is 0 at
+    every γ_k; pilot_tuned then keeps the published 20, and of tied values that leave it
+    out, takes the one nearest it (in log ratio)."""
+    from sbrl.report import thresholds
+    from sbrl.report.studies import choices
+
+    study = load_study(app.CONF_DIR / "study" / "fig_6_4_gamma.yaml")
+
+    def rows(statistics):
+        return pd.DataFrame({"value": list(statistics), "claim_id": "C-6.4-faster", "statistic": list(statistics.values()),
+                             "ci_low": 0.0, "ci_high": 0.0, "n_rv": np.nan, "text_n_rv": np.nan, "seeds": "100-104"})
+
+    flat = choices(study, rows({"2.0": 0.0, "6.32": 0.0, "20.0": 0.0, "63.2": 0.0, "200.0": 0.0}), thresholds())
+    assert flat["pilot_tuned"][0] == "20.0" and "5 values tie" in flat["pilot_tuned"][1]
+    two = choices(study, rows({"2.0": 5.0, "6.32": 5.0, "20.0": 0.0, "63.2": 1.0, "200.0": 0.0}), thresholds())
+    assert two["pilot_tuned"][0] == "6.32"
+    one = choices(study, rows({"2.0": 5.0, "6.32": 0.0, "20.0": 0.0, "63.2": 1.0, "200.0": 0.0}), thresholds())
+    assert one["pilot_tuned"][0] == "2.0" and "tie" not in one["pilot_tuned"][1]

@@ -163,13 +163,17 @@ class StudyRender:
     choices: Dict[str, Tuple[str, str, str]] = dataclasses.field(default_factory=dict)
 
 
-def choices(study: Study, rows: pd.DataFrame, limits) -> Dict[str, Tuple[str, str, str]]:
+def choices(study: Study, rows: pd.DataFrame, limits, published: Optional[Dict[str, str]] = None
+            ) -> Dict[str, Tuple[str, str, str]]:
     """The two settings the pilot runs choose (on the study's pilot seeds only, never on the
     seeds that decide a verdict):
 
     - ``pilot_tuned``: the value whose runs score best on the study's deciding claim (its
       first claim: the figure's main learning claim), best meaning furthest to the claim's
-      side of its threshold — the text's "best from our pilot tests";
+      side of its threshold — the text's "best from our pilot tests". Where several values
+      tie for the best (a statistic that no value moves), the published one among them, else
+      the one nearest it (in log ratio): pilots that do not discriminate keep the text's
+      setting (``published``: :func:`_published`, computed when not given);
     - ``rv_calibrated`` (a study whose diagnostic carries the text's RV count): the value whose
       mean final RV count is nearest the text's, in log ratio. Sparsity claims under it are
       calibrated, not evidence.
@@ -179,8 +183,15 @@ def choices(study: Study, rows: pd.DataFrame, limits) -> Dict[str, Tuple[str, st
     mine = rows[(rows["claim_id"] == decides) & rows["statistic"].notna()]
     if len(mine) and decides in limits:
         sign = 1.0 if limits[decides].side in (">", ">=") else -1.0
-        best = mine.iloc[int(np.argmax(sign * mine["statistic"].to_numpy(float)))]
-        out["pilot_tuned"] = (best["value"], f"the best {decides} statistic over the grid ({limits[decides]} holds)",
+        score = sign * mine["statistic"].to_numpy(float)
+        tied = mine[score == score.max()]
+        rule = f"the best {decides} statistic over the grid ({limits[decides]} holds)"
+        if len(tied) > 1:
+            best = tied.iloc[_nearest_published(study, tied["value"], published)]
+            rule += f"; {len(tied)} values tie, so the published one or the nearest to it"
+        else:
+            best = tied.iloc[0]
+        out["pilot_tuned"] = (best["value"], rule,
                               f"{best['statistic']:.3g} [{best['ci_low']:.3g}, {best['ci_high']:.3g}] on seeds "
                               f"{best['seeds']}")
     rv = rows.drop_duplicates("value")
@@ -192,6 +203,18 @@ def choices(study: Study, rows: pd.DataFrame, limits) -> Dict[str, Tuple[str, st
                                                "(in log ratio)",
                                 f"{near['n_rv']:.3g} RVs on seeds {near['seeds']}")
     return out
+
+
+def _nearest_published(study: Study, values: pd.Series, published: Optional[Dict[str, str]]) -> int:
+    """The position in ``values`` (a grid's value texts, ``a × b`` for two parameters) of the
+    one nearest the published setting: summed |log ratio| over the parameters (equal: 0)."""
+    published = _published(study, "paper") if published is None else published
+    own = [float(published[p]) for p in study.parameters] if all(p in published for p in study.parameters) else None
+    if own is None:
+        return 0
+    gaps = [sum(abs(np.log(float(v) / o)) if float(v) > 0 and o > 0 else abs(float(v) - o)
+                for v, o in zip(str(text).split(" × "), own)) for text in values]
+    return int(np.argmin(gaps))
 
 
 def render_study(study: Study, runs, module, limits) -> StudyRender:
@@ -243,7 +266,7 @@ def render_study(study: Study, runs, module, limits) -> StudyRender:
     published = _published(study, runs.profile)
     data = pd.DataFrame(rows, columns=SENSITIVITY_COLUMNS + ["verdict", "threshold", "what"])
     return StudyRender(study, data, left_out, _plot(study, data, published, limits) if rows else None, published,
-                       choices(study, data, limits))
+                       choices(study, data, limits, published))
 
 
 def _product(grids):
