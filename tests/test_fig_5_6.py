@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from experiments import fig_5_6
-from sbrl import report, tracking
+from sbrl import app, report, tracking
 from test_harness import smoke_store as fill_smoke_store
 
 
@@ -132,7 +132,9 @@ def test_report_writes_learning_gif_beside_the_figure(store, tmp_path, monkeypat
     readme = (target / "README.md").read_text()
     assert "[learning.gif](learning.gif)" in readme
     claims = pd.read_csv(target / "claims.csv")
-    assert list(claims.claim_id) == ["C-5.6-core-actions"] and claims.verdict[0] in ("holds", "fails", "inconclusive")
+    # one row per reading (the store has fig-5.5's agents under two; fig-5.6 reads each)
+    assert list(claims.reading) == app.readings_of("fig_5_6")[:2] and set(claims.claim_id) == {"C-5.6-core-actions"}
+    assert claims.verdict[0] in ("holds", "fails", "inconclusive")
     client = tracking.client()
     exp = client.get_experiment_by_name("fig-5.6")
     (rendered,) = client.search_runs([exp.experiment_id], filter_string="tags.`sbrl.kind` = 'report'")

@@ -169,7 +169,9 @@ def test_report_renders_every_claim(experiment, filled_store, tmp_path, monkeypa
     assert set(claims.claim_id) == set(module.CLAIMS)
     # every claim under every reading the figure's runs have, one primary row each
     if module.CLAIMS:  # (fig-4.9 has no claim of its own)
-        assert set(claims.reading) == set(app.readings_of(experiment)[:2])
+        # table-4.1 also renders the readings of the fig-4.3 runs it reads
+        read = getattr(module, "readings_read", lambda profile: [])("smoke")
+        assert set(claims.reading) == set(app.readings_of(experiment)[:2]) | set(read)
         assert (claims[claims.primary.astype(bool)].groupby("claim_id").size() == 1).all()
     # each row decided by its statistic's interval against the catalogue's threshold
     decided = claims[claims.verdict != "undecided"]
