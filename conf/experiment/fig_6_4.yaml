@@ -42,4 +42,4 @@ hydra:
       arm: fig_6_4/frvm,fig_6_4/rvm,fig_6_4/nn,fig_6_4/gptd
       seed: range(${scale.runs})
       # the readings that can change this figure's claims (conf/reading/; primary first)
-      reading: primary,practice_from_starts
+      reading: primary,practice_from_starts,rv_calibrated
