@@ -520,7 +520,8 @@ class Config:
     reading_sets: Dict[str, Any] = field(default_factory=dict)
     #: A reading with a value per figure (the pilot protocol's ``pilot_tuned``): a list of
     #: ``{when: ..., sets: ...}`` cases, each applied as ``reading_when``/``reading_sets``
-    #: are. None for every other reading (left out of the job's hash at None).
+    #: are. None for every other reading. Left out of the job's hash and params
+    #: (:func:`sbrl.tracking.job_config`): the settings a case applies are in the config.
     reading_cases: Optional[List[Dict[str, Any]]] = None
     #: Set by :func:`apply_reading`: the keys the reading changed (None: not applied yet).
     #: Bookkeeping, not part of the job's identity (left out of its hash and params).
