@@ -496,8 +496,9 @@ DERIVED_READINGS = {
         'The sparsity the text reports: "the mean and median of the number of RVs are 11.5 and 10.5" (Table 4.1, '
         "section 4.3). Primary: the published setting. This reading: for each study whose diagnostic carries the "
         "text's RV count, the grid value whose mean final RV count on the pilot seeds is nearest the text's, in "
-        "log ratio; the count is the study's diagnostic metric (n_rv: the target FA's bases, the snapshot bases "
-        "the text's Figure 4.8 plots). Its sparsity claims are calibrated on the count, not evidence of it."),
+        "log ratio; the count is the study's diagnostic metric (fitted Q's n_rv: the target FA's bases, the "
+        "snapshot bases the text's Figure 4.8 plots; practice's practice_n_basis: the practised basis). Its "
+        "sparsity claims are calibrated on the count, not evidence of it."),
 }
 
 
