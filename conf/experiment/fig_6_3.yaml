@@ -41,4 +41,4 @@ hydra:
       arm: fig_6_3/frvm,fig_6_3/rvm,fig_6_3/nn,fig_6_3/gptd
       seed: range(${scale.runs})
       # the readings that can change this figure's claims (conf/reading/; primary first)
-      reading: primary,practice_velocity_env
+      reading: primary,practice_velocity_env,pilot_tuned,rv_calibrated

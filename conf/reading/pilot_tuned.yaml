@@ -23,6 +23,11 @@
 # 0.006: 2.08, 7 RVs; 0.02: 1.34, 6.6 RVs; 0.06: 0.88, 5.4 RVs; 0.2: 1.82, 6.4 RVs; 0.6: 3.85,
 # 8.6 RVs. Rule: the best C-6.2-fixed-fit statistic over the grid (<= 1.5 holds). Chosen:
 # fa.gamma = 0.06 (0.88 [0.678, 1.16] on seeds 100-104).
+# Study fig_6_3_gamma (v1, reports/studies/fig_6_3_gamma/sensitivity.csv): fa.gamma over 0.1,
+# 0.316, 1.0, 3.16, 10.0 on seeds 100-104; C-6.3-faster statistic and mean final RVs per value:
+# 0.1: 15, 129 RVs; 0.316: 0, 169 RVs; 1.0: 0, 151 RVs; 3.16: 0, 157 RVs; 10.0: 0, 162 RVs.
+# Rule: the best C-6.3-faster statistic over the grid (>= 50 holds). Chosen: fa.gamma = 0.1 (15
+# [-51, 29] on seeds 100-104).
 # Study fig_6_4_gamma (v1, reports/studies/fig_6_4_gamma/sensitivity.csv): fa.gamma over 2.0,
 # 6.32, 20.0, 63.2, 200.0 on seeds 100-104; C-6.4-faster statistic and mean final RVs per value:
 # 2.0: 0, 52.6 RVs; 6.32: 0, 63.6 RVs; 20.0: 0, 71.4 RVs; 63.2: 0, 82.4 RVs; 200.0: 0, 91.4 RVs.
@@ -38,5 +43,7 @@ reading_cases:
     sets: {fa.gamma: 0.06}
   - when: {figure: fig-6.2, arm: rvm}
     sets: {fa.gamma: 0.06}
+  - when: {figure: fig-6.3, arm: frvm}
+    sets: {fa.gamma: 0.1}
   - when: {figure: fig-6.4, arm: frvm}
     sets: {fa.gamma: 20.0}
