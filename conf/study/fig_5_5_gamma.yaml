@@ -9,7 +9,9 @@
 # finer. It asks whether some scaling makes the learned arm reach the goal
 # (C-5.5-reaches-goal, the figure's main learning claim) and whether one gives the text's
 # sparsity: "After training, 21 RVs are achieved" (section 5.3). The velocity bound of the standardisation (ours,
-# not the text's) is the other unreported scale, not studied here.
+# not the text's) is the other unreported scale, not studied here. Three pilot seeds, not
+# five: a run at the wide end takes about 5.5 min (2026-12-25), so 7 values x 5 seeds would
+# take over an hour on 2 cores; fewer seeds keep every value of the grid.
 defaults:
   - override /experiment: fig_5_5
 
@@ -24,6 +26,6 @@ hydra:
   sweeper:
     params:
       arm: fig_5_5/rv_sampling
-      seed: range(100,105)
+      seed: range(100,103)
       reading: primary
       fa.gamma: 0.1,0.316,1.0,3.16,10.0,31.6,100.0
