@@ -112,9 +112,15 @@ def readings_read(profile: str) -> List[str]:
     every one of the text's seeds: the report renders the table under each of them (its SVR
     runs, which no reading changes, beside RVM-RL's of that reading)."""
     from sbrl.app import readings_of
+    from sbrl.report import load_runs
 
-    return [r for r in readings_of("fig_4_3")[1:]
-            if (found := load_rvm(profile, r)[0]) is not None and len(found) >= fig_4_3_runs(profile)]
+    try:
+        frame = load_runs(RVM_FIGURE, profile=profile).frame  # once: the seeds are in the frame
+    except LookupError:
+        return []
+    n_text = fig_4_3_runs(profile)
+    seeds = frame[(frame["arm"] == RVM_ARM) & (frame["seed"] < n_text)].groupby("reading")["seed"].nunique()
+    return [r for r in readings_of("fig_4_3")[1:] if seeds.get(r, 0) >= n_text]
 
 
 def other_readings(sv_counts, profile: str) -> str:

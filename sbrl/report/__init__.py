@@ -615,8 +615,9 @@ def render(figure: str, profile: str = "paper", out_dir: Union[str, Path, None] 
             incomplete.append((PRIMARY, short))
     from sbrl.app import readings_of
 
+    own_readings = readings_of(experiment)
     for reading in _rendered_readings(experiment, every, module):
-        if reading in readings_of(experiment) or reading in every.readings:
+        if reading in own_readings or reading in every.readings:
             unchanged = _unchanged_arms(experiment, every, reading, getattr(module, "arm_option", None))
         else:  # a reading of the figure this one reads (module.readings_read): its own runs stand as they are
             unchanged = every.arms
